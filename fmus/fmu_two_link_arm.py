@@ -1,0 +1,76 @@
+"""FMU ``TwoLinkArm``: the 2-link arm of :mod:`teleopmodels.arm`, RK4 inside ``doStep``."""
+from teleopmodels.arm import ArmParams, acceleration, rk4_step
+from teleopmodels.fmi import FmuFace
+
+_DEFAULT = ArmParams()
+
+
+class TwoLinkArm(FmuFace):
+    """Planar 2-link arm ``M q'' + C q' + G + F_fric = tau + J^T F``; no direct feedthrough."""
+
+    author = "teleop-cosim"
+    description = "2-DOF planar arm with friction and time-varying model uncertainty (RK4)"
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        p = _DEFAULT
+        self.parameter("m1", p.m1, "kg", "mass of link 1")
+        self.parameter("m2", p.m2, "kg", "mass of link 2")
+        self.parameter("l1", p.l1, "m", "length of link 1")
+        self.parameter("l2", p.l2, "m", "length of link 2")
+        self.parameter("g", p.g, "m/s2", "gravity, along -y")
+        for i in (1, 2):
+            self.parameter(f"fv[{i}]", p.fv[i - 1], "N.m.s/rad", f"viscous friction, joint {i}")
+        for i in (1, 2):
+            self.parameter(f"fc[{i}]", p.fc[i - 1], "N.m", f"Coulomb friction, joint {i}")
+        self.parameter("uncertainty", p.uncertainty, None,
+                       "0 none; 1 M = M(z_true) + aM sin(wM t) M(z_nom) (likewise C, G); "
+                       "2 M = (1 + aM sin(wM t)) M(z_nom)")
+        for name, unit, what in (("aM", None, "amplitude of the M term"), ("wM", "rad/s", "frequency of the M term"),
+                                 ("aC", None, "amplitude of the C term"), ("wC", "rad/s", "frequency of the C term"),
+                                 ("aG", None, "amplitude of the G term"), ("wG", "rad/s", "frequency of the G term")):
+            self.parameter(name, getattr(p, name), unit, what)
+        for i in range(1, 6):
+            self.parameter(f"z_nom[{i}]", p.z_nom[i - 1], None, f"nominal z{i} used by the uncertainty terms")
+        for i in (1, 2):
+            self.parameter(f"q0[{i}]", 0.0, "rad", f"initial position, joint {i}")
+        for i in (1, 2):
+            self.parameter(f"dq0[{i}]", 0.0, "rad/s", f"initial velocity, joint {i}")
+        self.parameter("substeps", 1, None, "RK4 substeps per communication step")
+        for i in (1, 2):
+            self.input(f"tau[{i}]", 0.0, "N.m", f"joint torque, joint {i}")
+        for i in (1, 2):
+            self.input(f"F[{i}]", 0.0, "N", f"Cartesian tip force, {'xy'[i - 1]} (applied as +J^T F)")
+        for i in (1, 2):
+            self.output(f"q[{i}]", "rad", f"joint position {i}")
+        for i in (1, 2):
+            self.output(f"dq[{i}]", "rad/s", f"joint velocity {i}")
+        for i in (1, 2):
+            self.output(f"ddq[{i}]", "rad/s2", f"joint acceleration {i} at the end of the step, inputs held")
+        self._params = p
+        self._z = p.z_true
+
+    def initialize(self) -> None:
+        self._params = ArmParams(
+            m1=self.m1, m2=self.m2, l1=self.l1, l2=self.l2, g=self.g,
+            fv=(self.fv_1, self.fv_2), fc=(self.fc_1, self.fc_2), uncertainty=self.uncertainty,
+            aM=self.aM, wM=self.wM, aC=self.aC, wC=self.wC, aG=self.aG, wG=self.wG,
+            z_nom=tuple(self.vector("z_nom", 5)))
+        if self.substeps < 1:
+            raise ValueError(f"substeps must be >= 1, got {self.substeps}")
+        self._z = self._params.z_true
+        q, dq = (self.q0_1, self.q0_2), (self.dq0_1, self.dq0_2)
+        self._publish(q, dq, acceleration(self._params, self._z, self.start_time, q, dq,
+                                          (self.tau_1, self.tau_2), (self.F_1, self.F_2)))
+
+    def _publish(self, q, dq, ddq) -> None:
+        self.q_1, self.q_2 = q
+        self.dq_1, self.dq_2 = dq
+        self.ddq_1, self.ddq_2 = ddq
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        q, dq, ddq = rk4_step(self._params, self._z, current_time, step_size,
+                              (self.q_1, self.q_2), (self.dq_1, self.dq_2),
+                              (self.tau_1, self.tau_2), (self.F_1, self.F_2), self.substeps)
+        self._publish(q, dq, ddq)
+        return True

@@ -1,0 +1,144 @@
+"""The thin FMI face shared by the project's pythonfmu FMUs.
+
+An FMU class derives from :class:`FmuFace`, declares its variables with
+:meth:`parameter`, :meth:`input` and :meth:`output` (FMI structured names such as
+``q[1]``, an SI unit, a description), and calls the plain functions of this package
+from ``exit_initialization_mode`` and ``do_step``.
+
+Conventions every FMU here follows (the master algorithm relies on them):
+
+* ``initialize()`` computes the outputs at the start time from the parameters and
+  the inputs as set. It runs on every ``getReal`` in initialization mode (so a
+  master can propagate initial values through the connections) and on exit.
+* Inputs set before ``doStep(t, h)`` are held over the step (zero-order hold).
+* After ``doStep(t, h)`` the outputs are the values at ``t + h``. An FMU with
+  ``FEEDTHROUGH = True`` computes them from its state at ``t + h`` and the inputs as
+  set (so a master that sets the inputs to the values at ``t + h`` before the step,
+  as Gauss-Seidel does, gets a consistent snapshot); otherwise they depend on the
+  state alone, and ``ModelStructure`` says so (``dependencies=""``).
+* An output named ``next_event_time`` announces the FMU's next time event (s,
+  ``inf`` if none); a step that ends within :data:`EVENT_SNAP` of it ends exactly on it.
+"""
+from __future__ import annotations
+
+from operator import attrgetter
+from typing import ClassVar, Dict, List
+
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
+
+#: A step end within this many seconds of an announced event is taken to be on it:
+#: ``t + h`` in floating point can miss a tick-exact event time by an ulp.
+EVENT_SNAP = 1e-10
+
+_TYPES = {float: Real, int: Integer, bool: Boolean}
+
+
+def attribute_name(name: str) -> str:
+    """Python attribute that stores the FMI variable ``name``: ``q[1]`` -> ``q_1``."""
+    return name.replace("[", "_").replace("]", "").replace(".", "_")
+
+
+class FmuFace(Fmi2Slave):
+    """Base class: variable declaration with units, fast scalar get/set."""
+
+    #: Whether outputs depend directly on the inputs set at the same communication point.
+    FEEDTHROUGH: ClassVar[bool] = False
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.units: Dict[str, str] = {}
+        self._name_cache: Dict[tuple, tuple] = {}
+        self._getter_cache: Dict[tuple, object] = {}
+        self._initializing = False
+        self.start_time = 0.0
+
+    def initialize(self) -> None:
+        """Compute the outputs at ``start_time`` from the parameters and inputs."""
+        raise NotImplementedError
+
+    def setup_experiment(self, start_time, stop_time, tolerance) -> None:
+        self.start_time = start_time
+
+    def enter_initialization_mode(self) -> None:
+        self._initializing = True
+
+    def exit_initialization_mode(self) -> None:
+        self.initialize()
+        self._initializing = False
+
+    def _declare(self, name: str, value, causality: Fmi2Causality, unit: str | None,
+                 description: str, variability: Fmi2Variability, initial: Fmi2Initial | None) -> None:
+        attr = attribute_name(name)
+        setattr(self, attr, value)
+        kind = _TYPES[type(value)]
+        getter = lambda: getattr(self, attr)  # noqa: E731 - one closure per variable
+        setter = lambda v: setattr(self, attr, v)  # noqa: E731
+        var = kind(name, causality=causality, variability=variability, initial=initial,
+                   description=description, getter=getter, setter=setter)
+        self.register_variable(var, nested=False)
+        if unit:
+            self.units[name] = unit
+
+    def parameter(self, name: str, value: float | int | bool, unit: str | None = None,
+                  description: str = "") -> None:
+        """A fixed parameter, set before initialization; its type is that of ``value``."""
+        self._declare(name, value, Fmi2Causality.parameter, unit, description,
+                      Fmi2Variability.fixed, Fmi2Initial.exact)
+
+    def input(self, name: str, start: float, unit: str | None = None, description: str = "") -> None:
+        """A continuous Real input with its start value."""
+        self._declare(name, float(start), Fmi2Causality.input, unit, description,
+                      Fmi2Variability.continuous, None)
+
+    def output(self, name: str, unit: str | None = None, description: str = "",
+               discrete: bool = False) -> None:
+        """A Real output computed by the FMU (no start value)."""
+        self._declare(name, 0.0, Fmi2Causality.output, unit, description,
+                      Fmi2Variability.discrete if discrete else Fmi2Variability.continuous,
+                      Fmi2Initial.calculated)
+
+    def vector(self, name: str, n: int) -> List[float]:
+        """Current values of ``name[1]..name[n]``."""
+        return [getattr(self, f"{name}_{i}") for i in range(1, n + 1)]
+
+    def vector_reader(self, name: str, n: int):
+        """A fast callable returning the tuple ``(name[1], .., name[n])`` (n >= 2)."""
+        get = attrgetter(*(f"{name}_{i}" for i in range(1, n + 1)))
+        return lambda: get(self)
+
+    def vector_writer(self, name: str, n: int):
+        """A fast callable storing n values into ``name[1]..name[n]``."""
+        names, d = tuple(f"{name}_{i}" for i in range(1, n + 1)), self.__dict__
+        return lambda values: d.update(zip(names, values))
+
+    # pythonfmu's generic get/set look every variable up and check its type on every
+    # call. A master asks for the same list of value references at every step, so
+    # the attribute names are resolved once per list and read or written by C-level
+    # attrgetter and dict update (the master calls these ~10^5 times per run).
+    def _names(self, key: tuple) -> tuple:
+        names = self._name_cache.get(key)
+        if names is None:
+            names = tuple(attribute_name(self.vars[vr].name) for vr in key)
+            self._name_cache[key] = names
+            self._getter_cache[key] = attrgetter(*names) if names else None
+        return names
+
+    def get_real(self, vrs):
+        if self._initializing:
+            self.initialize()
+        key = tuple(vrs)
+        get = self._getter_cache.get(key)
+        if get is None:
+            self._names(key)
+            get = self._getter_cache[key]
+            if get is None:
+                return []
+        return [get(self)] if len(key) == 1 else list(get(self))
+
+    def set_real(self, vrs, values):
+        self.__dict__.update(zip(self._names(tuple(vrs)), values))
+
+
+def snap_to_event(t_end: float, event: float) -> float:
+    """``event`` if ``t_end`` is within :data:`EVENT_SNAP` of it, else ``t_end``."""
+    return event if abs(t_end - event) <= EVENT_SNAP else t_end

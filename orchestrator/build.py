@@ -1,0 +1,84 @@
+"""Which FMUs the project builds, and building them when missing or stale.
+
+The sources are ``fmus/fmu_*.py`` plus the ``teleopmodels`` package they bundle;
+the FMUs go to the git-ignored ``build/fmus/``. An FMU is stale when the SHA-256 of
+its sources (script, models package, packaging code, pythonfmu version) differs
+from the one recorded beside it at its last build. Each build runs in a fresh
+interpreter (see :mod:`.packaging`).
+"""
+from __future__ import annotations
+
+import hashlib
+import subprocess
+import sys
+from importlib.metadata import version
+from pathlib import Path
+
+from .observers import write_atomically
+
+PROJECT = Path(__file__).resolve().parent.parent
+SOURCES = PROJECT / "fmus"
+BUILD = PROJECT / "build" / "fmus"
+
+#: Model name (the FMU's modelIdentifier) -> FMU script in fmus/.
+MODELS = {
+    "TwoLinkArm": "fmu_two_link_arm.py",
+    "DelayChannel": "fmu_delay_channel.py",
+    "NtsmController": "fmu_ntsm_controller.py",
+    "Operator": "fmu_operator.py",
+    "Environment": "fmu_environment.py",
+}
+
+
+class BuildError(RuntimeError):
+    """An FMU failed to build; the message holds the builder's output."""
+
+
+def source_hash(model: str) -> str:
+    """SHA-256 over everything the FMU of ``model`` is built from."""
+    h = hashlib.sha256()
+    files = [SOURCES / MODELS[model], Path(__file__).with_name("packaging.py")]
+    files += sorted((SOURCES / "teleopmodels").glob("*.py"))
+    for f in files:
+        h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
+    h.update(version("pythonfmu").encode())
+    return h.hexdigest()
+
+
+def fmu_path(model: str) -> Path:
+    return BUILD / f"{model}.fmu"
+
+
+def is_stale(model: str) -> bool:
+    stamp = fmu_path(model).with_suffix(".sha256")
+    return not fmu_path(model).is_file() or not stamp.is_file() or stamp.read_text().strip() != source_hash(model)
+
+
+def build(model: str) -> Path:
+    """Build one FMU (in a subprocess) and record its source hash."""
+    BUILD.mkdir(parents=True, exist_ok=True)
+    out = fmu_path(model)
+    proc = subprocess.run([sys.executable, "-m", "orchestrator.packaging", str(SOURCES / MODELS[model]), str(out)],
+                          cwd=PROJECT, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise BuildError(f"building {model} from fmus/{MODELS[model]} failed:\n{proc.stdout}{proc.stderr}")
+    write_atomically(out.with_suffix(".sha256"), source_hash(model) + "\n")
+    return out
+
+
+def ensure_built(models=None, force: bool = False) -> list[str]:
+    """Build the missing or stale FMUs among ``models`` (default: all); returns those built."""
+    built = []
+    for m in models or MODELS:
+        if force or is_stale(m):
+            build(m)
+            built.append(m)
+    return built
+
+
+def resolve_model(name: str) -> Path | None:
+    """The built FMU of a project model (building it if needed), ``None`` for other names."""
+    if name not in MODELS:
+        return None
+    ensure_built([name])
+    return fmu_path(name)

@@ -1,0 +1,87 @@
+"""Package one FMU script with pythonfmu and complete its modelDescription.xml.
+
+Run in a fresh interpreter (``python -m orchestrator.packaging SCRIPT FMU``): after an
+FMU was loaded in a process, ``import pythonfmu`` there resolves to the FMU's copy
+and a build from that process lacks binaries (FMI-NOTES).
+
+pythonfmu 0.7 leaves out what ``fmpy validate`` asks for; this adds, from the FMU
+class's own declarations (:class:`teleopmodels.fmi.FmuFace`):
+
+* ``UnitDefinitions`` and the ``unit`` of every Real variable;
+* ``ModelStructure/Outputs`` dependencies: none for an FMU without direct
+  feedthrough, every input otherwise (the master algorithm orders on these);
+* ``ModelStructure/InitialUnknowns``: every output (all are ``initial="calculated"``).
+"""
+from __future__ import annotations
+
+import importlib
+import os
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+MODELS_PACKAGE = "teleopmodels"
+
+
+def complete_model_description(xml: bytes, units: dict[str, str], feedthrough: bool) -> bytes:
+    """The modelDescription ``xml`` with units, output dependencies and initial unknowns."""
+    root = ET.fromstring(xml)
+    variables = root.find("ModelVariables").findall("ScalarVariable")
+    if units:
+        unit_defs = ET.Element("UnitDefinitions")
+        for name in sorted(set(units.values())):
+            ET.SubElement(unit_defs, "Unit", name=name)
+        root.insert(list(root).index(root.find("CoSimulation")) + 1, unit_defs)
+    inputs, outputs = [], []
+    for index, var in enumerate(variables, start=1):
+        name = var.get("name")
+        if name in units and var.find("Real") is not None:
+            var.find("Real").set("unit", units[name])
+        if var.get("causality") == "input":
+            inputs.append(str(index))
+        elif var.get("causality") == "output":
+            outputs.append(str(index))
+    structure = root.find("ModelStructure")
+    for child in list(structure):
+        structure.remove(child)
+    deps = " ".join(inputs) if feedthrough else ""
+    if outputs:
+        out_node = ET.SubElement(structure, "Outputs")
+        init_node = ET.SubElement(structure, "InitialUnknowns")
+        for index in outputs:
+            ET.SubElement(out_node, "Unknown", index=index, dependencies=deps)
+            ET.SubElement(init_node, "Unknown", index=index)
+    ET.indent(root)
+    return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
+
+
+def package(script: Path, fmu_path: Path) -> None:
+    """Build ``script`` into ``fmu_path`` (written atomically) with the models package."""
+    from pythonfmu.builder import FmuBuilder, get_model_class
+
+    script = script.resolve()
+    models_dir = script.parent / MODELS_PACKAGE
+    sys.path.insert(0, str(script.parent))
+    cls = get_model_class(script)
+    instance = cls(instance_name="packaging")
+    with tempfile.TemporaryDirectory(prefix="teleop_build_") as tmp:
+        built = FmuBuilder.build_FMU(script, dest=Path(tmp) / f"{cls.__name__}.fmu",
+                                     project_files=[models_dir])
+        fd, partial = tempfile.mkstemp(suffix=".fmu.partial", dir=fmu_path.parent)
+        os.close(fd)
+        with zipfile.ZipFile(built) as src, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as dst:
+            for item in sorted(src.infolist(), key=lambda i: i.filename):
+                data = src.read(item.filename)
+                if item.filename == "modelDescription.xml":
+                    data = complete_model_description(data, instance.units, cls.FEEDTHROUGH)
+                if "__pycache__" not in item.filename:
+                    dst.writestr(item.filename, data)
+        os.replace(partial, fmu_path)
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 3:
+        sys.exit("usage: python -m orchestrator.packaging SCRIPT.py OUT.fmu")
+    package(Path(sys.argv[1]), Path(sys.argv[2]))

@@ -1,0 +1,211 @@
+"""The system structure: what is connected, read and validated from a scenario file.
+
+A scenario is a JSON file checked against ``scenario.schema.json`` and then against
+the FMUs' model descriptions, before anything runs. Every error is a
+:class:`ScenarioError` naming the file and the JSON path at fault.
+"""
+from __future__ import annotations
+
+import fnmatch
+import json
+import re
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Callable
+
+import jsonschema
+from fmpy import read_model_description
+from fmpy.model_description import ModelDescription, ScalarVariable
+
+from .timebase import to_ticks
+
+_SLICE = re.compile(r"^(?P<base>.*)\[(?P<a>\d+):(?P<b>\d+)\]$")
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot run: ``file: json path: what is wrong``."""
+
+    def __init__(self, file: Path | str, path: str, message: str) -> None:
+        super().__init__(f"{file}: {path}: {message}")
+        self.file, self.path, self.message = str(file), path, message
+
+
+@dataclass
+class Instance:
+    """An FMU instance: its file, model description and the start values to set."""
+
+    name: str
+    fmu: Path
+    md: ModelDescription
+    variables: dict[str, ScalarVariable]
+    #: ``{variable name: (type, value reference, value)}``
+    parameters: dict[str, tuple[str, int, object]] = field(default_factory=dict)
+
+    @property
+    def feedthrough(self) -> bool:
+        """Whether any output depends directly on an input (FMI ModelStructure).
+
+        An output without a ``dependencies`` attribute depends on every input."""
+        for unknown in self.md.outputs:
+            deps = unknown.dependencies
+            if deps is None or any(v.causality == "input" for v in deps):
+                return True
+        return False
+
+    def outputs(self) -> list[ScalarVariable]:
+        return [v for v in self.md.modelVariables if v.causality == "output" and v.type == "Real"]
+
+
+@dataclass(frozen=True)
+class Connection:
+    """``source.output -> destination.input`` (Real)."""
+
+    source: str
+    output: str
+    destination: str
+    input: str
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """Start, stop, nominal and minimum step as integer ticks, and the coupling scheme."""
+
+    start: int
+    stop: int
+    step: int
+    min_step: int
+    coupling: str
+    variable_step: bool
+
+
+@dataclass
+class System:
+    """Everything a run needs to know about what is connected."""
+
+    file: Path
+    instances: dict[str, Instance]
+    connections: list[Connection]
+    experiment: Experiment
+    recorded: list[tuple[str, str]]
+    analysis: dict | None
+    document: dict
+
+
+def _schema() -> dict:
+    return json.loads(resources.files(__package__).joinpath("scenario.schema.json").read_text())
+
+
+def _expand(ref: str) -> list[str]:
+    """``inst.q[1:2]`` -> ``[inst.q[1], inst.q[2]]``; other references unchanged."""
+    m = _SLICE.match(ref)
+    if not m:
+        return [ref]
+    a, b = int(m["a"]), int(m["b"])
+    return [f"{m['base']}[{i}]" for i in range(a, b + 1)]
+
+
+def _typed(value, kind: str) -> bool:
+    if kind == "Real":
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+    if kind in ("Integer", "Enumeration"):
+        return isinstance(value, int) and not isinstance(value, bool)
+    if kind == "Boolean":
+        return isinstance(value, bool)
+    return isinstance(value, str)
+
+
+def load(file: Path | str, resolve_model: Callable[[str], Path | None]) -> System:
+    """Read and validate a scenario. ``resolve_model`` maps a project model name (e.g.
+    ``TwoLinkArm``) to its built FMU, or returns ``None`` for a name it does not know."""
+    file = Path(file)
+    try:
+        doc = json.loads(file.read_text())
+    except FileNotFoundError:
+        raise ScenarioError(file, "$", "file not found") from None
+    except json.JSONDecodeError as exc:
+        raise ScenarioError(file, "$", f"not valid JSON: {exc.msg} at line {exc.lineno}, column {exc.colno}") from None
+    errors = sorted(jsonschema.Draft202012Validator(_schema()).iter_errors(doc), key=lambda e: list(e.path))
+    if errors:
+        raise ScenarioError(file, errors[0].json_path, errors[0].message)
+
+    instances: dict[str, Instance] = {}
+    for name, spec in doc["instances"].items():
+        where = f"$.instances.{name}"
+        fmu = resolve_model(spec["fmu"])
+        if fmu is None:
+            fmu = (file.parent / spec["fmu"]).resolve()
+            if fmu.suffix != ".fmu" or not fmu.is_file():
+                raise ScenarioError(file, f"{where}.fmu", f"'{spec['fmu']}' is neither a model of this project nor an .fmu file")
+        md = read_model_description(str(fmu), validate=False)
+        if md.coSimulation is None:
+            raise ScenarioError(file, f"{where}.fmu", f"{fmu.name} is not a co-simulation FMU")
+        inst = Instance(name, fmu, md, {v.name: v for v in md.modelVariables})
+        for pname, value in spec.get("parameters", {}).items():
+            ppath = f"{where}.parameters['{pname}']"
+            var = inst.variables.get(pname)
+            if var is None:
+                raise ScenarioError(file, ppath, f"{md.modelName} has no variable '{pname}'")
+            if var.causality != "parameter":
+                raise ScenarioError(file, ppath, f"'{pname}' of {md.modelName} is an {var.causality}, not a parameter")
+            if not _typed(value, var.type):
+                raise ScenarioError(file, ppath, f"'{pname}' of {md.modelName} is {var.type}, got {json.dumps(value)}")
+            inst.parameters[pname] = (var.type, var.valueReference, float(value) if var.type == "Real" else value)
+        instances[name] = inst
+
+    def variable(ref: str, path: str, causality: str) -> tuple[str, ScalarVariable]:
+        inst_name, _, var_name = ref.partition(".")
+        if inst_name not in instances:
+            raise ScenarioError(file, path, f"unknown instance '{inst_name}' in '{ref}'")
+        var = instances[inst_name].variables.get(var_name)
+        if var is None:
+            raise ScenarioError(file, path, f"{instances[inst_name].md.modelName} instance '{inst_name}' has no variable '{var_name}'")
+        if var.causality != causality:
+            raise ScenarioError(file, path, f"'{ref}' is an {var.causality}; a connection needs an {causality} here")
+        return inst_name, var
+
+    connections: list[Connection] = []
+    fed: dict[str, str] = {}
+    for i, (src, dst) in enumerate(doc["connections"]):
+        srcs, dsts = _expand(src), _expand(dst)
+        if len(srcs) != len(dsts):
+            raise ScenarioError(file, f"$.connections[{i}]", f"'{src}' has {len(srcs)} elements, '{dst}' has {len(dsts)}")
+        for s_ref, d_ref in zip(srcs, dsts):
+            s_inst, s_var = variable(s_ref, f"$.connections[{i}][0]", "output")
+            d_inst, d_var = variable(d_ref, f"$.connections[{i}][1]", "input")
+            if s_var.type != d_var.type or s_var.type != "Real":
+                raise ScenarioError(file, f"$.connections[{i}]", f"type mismatch: '{s_ref}' is {s_var.type}, '{d_ref}' is {d_var.type} (only Real connections)")
+            if d_ref in fed:
+                raise ScenarioError(file, f"$.connections[{i}][1]", f"input '{d_ref}' is already connected to '{fed[d_ref]}'")
+            fed[d_ref] = s_ref
+            connections.append(Connection(s_inst, s_var.name, d_inst, d_var.name))
+
+    ex = doc["experiment"]
+    start = to_ticks(ex.get("start", 0.0), "$.experiment.start")
+    stop = to_ticks(ex["stop"], "$.experiment.stop")
+    step = to_ticks(ex["step"], "$.experiment.step")
+    min_step = to_ticks(ex.get("min_step", ex["step"] / 1000), "$.experiment.min_step")
+    if stop <= start:
+        raise ScenarioError(file, "$.experiment.stop", "stop must be after start")
+    if not 0 < min_step <= step:
+        raise ScenarioError(file, "$.experiment.min_step", "min_step must be positive and at most step")
+    experiment = Experiment(start, stop, step, min_step, ex.get("coupling", "gauss-seidel"), ex.get("variable_step", True))
+
+    all_outputs = [(n, v.name) for n, inst in instances.items() for v in inst.outputs()]
+    recorded: list[tuple[str, str]] = []
+    for j, pattern in enumerate(doc.get("recording", {}).get("variables", ["*"])):
+        hits = [o for o in all_outputs if fnmatch.fnmatchcase(f"{o[0]}.{o[1]}", pattern)]
+        if not hits:
+            raise ScenarioError(file, f"$.recording.variables[{j}]", f"'{pattern}' matches no Real output")
+        recorded += [o for o in hits if o not in recorded]
+
+    analysis = doc.get("analysis")
+    if analysis:
+        roles = [(f"$.analysis.{side}.{role}", name) for side in ("master", "slave")
+                 for role, name in analysis[side].items()]
+        if "operator" in analysis:
+            roles.append(("$.analysis.operator", analysis["operator"]))
+        for path, name in roles:
+            if name not in instances:
+                raise ScenarioError(file, path, f"unknown instance '{name}'")
+    return System(file, instances, connections, experiment, recorded, analysis, doc)
