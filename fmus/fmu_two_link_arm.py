@@ -1,4 +1,6 @@
 """FMU ``TwoLinkArm``: the 2-link arm of :mod:`teleopmodels.arm`, RK4 inside ``doStep``."""
+from math import isfinite
+
 from teleopmodels.arm import ArmParams, acceleration, rk4_step
 from teleopmodels.fmi import FmuFace
 
@@ -72,5 +74,8 @@ class TwoLinkArm(FmuFace):
         q, dq, ddq = rk4_step(self._params, self._z, current_time, step_size,
                               (self.q_1, self.q_2), (self.dq_1, self.dq_2),
                               (self.tau_1, self.tau_2), (self.F_1, self.F_2), self.substeps)
+        if not all(map(isfinite, q + dq + ddq)):
+            # a diverged arm: fail the step (fmi2Error) rather than feed NaN onwards
+            raise FloatingPointError(f"state not finite after t = {current_time + step_size:.9g} s: q={q}, dq={dq}")
         self._publish(q, dq, ddq)
         return True

@@ -74,9 +74,14 @@ class Slave:
         self._do_step.restype = ctypes.c_int
         self._component = None
         self.time: float | None = None
+        #: set once a call failed: the instance is then left alone, not even freed,
+        #: since pythonfmu releases its Python object on a fatal error and a later
+        #: fmi2FreeInstance crashes the process.
+        self.failed = False
 
     def _check(self, call: str, status: int) -> None:
         if status > 1:
+            self.failed = True
             raise SlaveError(self.name, call, status, self.time)
 
     def _checked(self, call: str, fn, *args) -> None:
@@ -84,6 +89,7 @@ class Slave:
             fn(*args)
         except Exception as exc:  # fmpy raises FMICallException with the status
             status = getattr(exc, "status", 3)
+            self.failed = True
             raise SlaveError(self.name, call, status, self.time) from exc
 
     # -- life cycle ---------------------------------------------------------------
@@ -110,7 +116,7 @@ class Slave:
         self._checked("fmi2Terminate", self._fmu.terminate)
 
     def free(self) -> None:
-        if self._component is not None:
+        if self._component is not None and not self.failed:
             self._fmu.freeInstance()
             self._component = None
 
@@ -149,7 +155,7 @@ class Slave:
 
     def fail(self, call: str, status: int, time: float) -> None:
         """Raise the :class:`SlaveError` for a call of the hot loop that failed."""
-        self.time = time
+        self.time, self.failed = time, True
         raise SlaveError(self.name, call, status, time)
 
     def set_inputs(self) -> None:
@@ -161,3 +167,8 @@ class Slave:
         """Read the bound outputs into their buffer (checked)."""
         if self._out_n:
             self._check("fmi2GetReal", self._get_real(self._component, self._out_vr, self._out_n, self._out_p))
+
+    def do_step(self, t: float, h: float) -> None:
+        """One checked ``fmi2DoStep`` from t over h seconds."""
+        self.time = t  # errors name the communication point the step started at
+        self._check(f"fmi2DoStep(h = {h:.9g} s)", self._do_step(self._component, t, h, 1))

@@ -1,0 +1,95 @@
+"""The ``python -m orchestrator`` commands: run, build, bench."""
+from __future__ import annotations
+
+import argparse
+import logging
+import statistics
+import sys
+from pathlib import Path
+
+from rich.console import Console
+from rich.table import Table
+
+from . import build
+from .build import BuildError
+from .run import RESULTS, load_system, run_scenario, simulate
+from .scenario import ScenarioError
+from .slave import SlaveError
+from .timebase import to_seconds
+
+
+def _experiment_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenario", type=Path, help="scenario JSON file")
+    p.add_argument("--stop", type=float, help="override the stop time (s)")
+    p.add_argument("--step", type=float, help="override the nominal communication step (s)")
+    p.add_argument("--coupling", choices=["gauss-seidel", "jacobi"], help="override the coupling scheme")
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m orchestrator", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="run a scenario and write results/<scenario>/")
+    _experiment_args(run)
+    run.add_argument("--out", type=Path, help="results folder (default results/<scenario name>)")
+    run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    run.add_argument("--quiet", action="store_true", help="no progress bar, no summary table")
+    b = sub.add_parser("build", help="build the project's FMUs into build/fmus/ (only stale ones unless --force)")
+    b.add_argument("models", nargs="*", choices=[[]] + list(build.MODELS), help="models to build (default all)")
+    b.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    bench = sub.add_parser("bench", help="time repeated runs of a scenario (nothing written)")
+    _experiment_args(bench)
+    bench.add_argument("--runs", type=int, default=5, help="timed runs (default 5)")
+    return parser
+
+
+def _bench(args, console: Console) -> None:
+    system = load_system(args.scenario, args.stop, args.step, args.coupling)
+    ex = system.experiment
+    span = to_seconds(ex.stop - ex.start)
+    walls = []
+    for _ in range(args.runs):
+        stats, _ = simulate(system)
+        walls.append(stats.wall_time)
+    profiled, _ = simulate(system, profile=True)
+    median = statistics.median(walls)
+    table = Table(title=f"{system.file.name}: {span:g} s simulated, {stats.steps} steps, {args.runs} runs")
+    table.add_column("figure")
+    table.add_column("value", justify="right")
+    table.add_row("wall time, median (s)", f"{median:.3f}")
+    table.add_row("wall time, min / max (s)", f"{min(walls):.3f} / {max(walls):.3f}")
+    table.add_row("real-time factor (simulated / wall)", f"{span / median:.2f}")
+    total_fmu = sum(profiled.fmu_time.values())
+    for name, seconds in profiled.fmu_time.items():
+        table.add_row(f"inside {name} (s, profiled run)", f"{seconds:.3f}")
+    table.add_row("inside all FMU calls (s, profiled run)", f"{total_fmu:.3f}")
+    table.add_row("orchestrator's own share (profiled run)", f"{1 - total_fmu / profiled.wall_time:.1%}")
+    console.print(table)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    console = Console(stderr=True)
+    stderr = logging.StreamHandler()
+    stderr.setLevel(logging.WARNING)  # details go to results/<scenario>/run.log
+    stderr.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
+    logging.getLogger().addHandler(stderr)
+    try:
+        if args.command == "build":
+            built = build.ensure_built(args.models or None, force=args.force)
+            console.print(f"built: {', '.join(built)}" if built else "all FMUs up to date")
+        elif args.command == "run":
+            system = load_system(args.scenario, args.stop, args.step, args.coupling)
+            out = args.out or RESULTS / args.scenario.stem
+            run_scenario(system, out, figures_on=not args.no_figures, quiet=args.quiet)
+            console.print(f"results written to {out}")
+        elif args.command == "bench":
+            _bench(args, Console())
+    except ScenarioError as exc:
+        console.print(f"[red]scenario error:[/red] {exc}", highlight=False)
+        return 2
+    except (SlaveError, BuildError) as exc:
+        console.print(f"[red]error:[/red] {exc}", highlight=False)
+        if args.command == "run":
+            console.print("the time series recorded so far is in the results folder")
+        return 1
+    return 0

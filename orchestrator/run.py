@@ -1,0 +1,88 @@
+"""One run of a scenario and what it writes under ``results/``.
+
+``results/<scenario>/`` receives ``timeseries.csv`` (written even when the run
+fails, with what was recorded so far), ``metrics.json``, ``run.json``, ``run.log``
+and, for a scenario with an ``analysis`` section, the figures ``fig2``-``fig9``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import logging
+import sys
+from pathlib import Path
+
+from . import build, figures, metrics, report
+from .algorithm import MasterAlgorithm, RunStats
+from .observers import ProgressBar, TimeSeriesRecorder, write_atomically
+from .scenario import System, load
+from .timebase import to_ticks
+
+RESULTS = build.PROJECT / "results"
+
+
+def load_system(file: Path | str, stop: float | None = None, step: float | None = None,
+                coupling: str | None = None) -> System:
+    """Read a scenario (building the project's FMUs it needs), with optional overrides
+    of the experiment's stop time (s), nominal step (s) and coupling scheme."""
+    system = load(file, build.resolve_model)
+    ex = system.experiment
+    changes = {}
+    if stop is not None:
+        changes["stop"] = to_ticks(stop, "--stop")
+    if step is not None:
+        changes["step"] = to_ticks(step, "--step")
+        changes["min_step"] = min(ex.min_step, changes["step"])
+    if coupling is not None:
+        changes["coupling"] = coupling
+    if changes:
+        system.experiment = dataclasses.replace(ex, **changes)
+    return system
+
+
+def simulate(system: System, csv_path: Path | None = None, progress: bool = False,
+             profile: bool = False) -> tuple[RunStats, TimeSeriesRecorder]:
+    """Run the system, recording its ``recording`` variables in memory (and to
+    ``csv_path`` at the end, also after a failure)."""
+    algorithm = MasterAlgorithm(system, profile=profile)
+    recorder = TimeSeriesRecorder([f"{i}.{v}" for i, v in system.recorded], algorithm.columns, csv_path)
+    algorithm.observers.append(recorder)
+    if progress:
+        ex = system.experiment
+        algorithm.observers.append(ProgressBar(ex.start, ex.stop, system.file.stem))
+    return algorithm.run(), recorder
+
+
+def _log_to(path: Path) -> logging.Handler:
+    handler = logging.FileHandler(path, mode="w")
+    handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
+    handler.setLevel(logging.DEBUG)
+    root = logging.getLogger("orchestrator")
+    root.setLevel(logging.DEBUG)
+    root.addHandler(handler)
+    return handler
+
+
+def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool = False) -> dict | None:
+    """Run and write every result file into ``out``; returns the metrics (None if the
+    scenario has no analysis section). A failure propagates after the time series
+    recorded so far has been written."""
+    out.mkdir(parents=True, exist_ok=True)
+    handler = _log_to(out / "run.log")
+    try:
+        write_atomically(out / "run.json", json.dumps(report.provenance(system, sys.argv), indent=2) + "\n")
+        stats, recorder = simulate(system, out / "timeseries.csv", progress=not quiet)
+        logging.getLogger("orchestrator").info("%d steps in %.3f s", stats.steps, stats.wall_time)
+        if not system.analysis:
+            return None
+        t, data = recorder.table()
+        result = metrics.compute(system, t, data, recorder.columns, stats.steps, stats.wall_time)
+        write_atomically(out / "metrics.json", json.dumps(result, indent=2) + "\n")
+        if figures_on:
+            figures.write_figures(out, system.analysis, t, data, recorder.columns)
+        if not quiet:
+            report.print_summary(result)
+        return result
+    finally:
+        logging.getLogger("orchestrator").removeHandler(handler)
+        handler.close()

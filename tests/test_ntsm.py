@@ -1,0 +1,80 @@
+"""NtsmController: eqs. (12)-(17) against a direct numpy evaluation; the dead zone of (20)."""
+from __future__ import annotations
+
+import numpy as np
+
+import reference as ref
+from conftest import Single
+from teleopmodels.ntsm import AdaptiveState, NtsmGains, ntsm_law
+from teleopmodels.sliding import RbfNetwork
+
+INPUTS = ("q", "dq", "qr", "dqr", "ddqr")
+
+
+def _random_case(rng):
+    v = {name: rng.uniform(-1, 1, 2) for name in INPUTS}
+    return v, rng.uniform(-0.3, 0.3), rng.uniform(-1, 1)
+
+
+def test_law_equals_direct_evaluation_of_eqs_12_to_17():
+    rng = np.random.default_rng(11)
+    k, net = NtsmGains(), RbfNetwork()
+    kd = ref.MASTER_K
+    for _ in range(100):
+        v, dd, ddd = _random_case(rng)
+        state = {"I": rng.uniform(-0.2, 0.2, 2), "W": rng.uniform(-1, 1, (7, 2)), "om": rng.uniform(0, 2)}
+        tau, e, s, _ = ref.controller(kd, state, v["q"], v["dq"], v["qr"], v["dqr"], v["ddqr"], dd, ddd)
+        out = ntsm_law(k, net, *(tuple(v[n]) for n in INPUTS), dd, ddd, tuple(state["I"]),
+                       [list(row) for row in state["W"]], state["om"])
+        np.testing.assert_allclose(out.e, e, rtol=1e-13, atol=1e-14)
+        np.testing.assert_allclose(out.s, s, rtol=1e-12, atol=1e-13)
+        np.testing.assert_allclose(out.tau, tau, rtol=1e-11, atol=1e-11)
+
+
+def _controller(fmu, v, dd, ddd, **params):
+    c = Single(fmu, params)
+    values = {f"{n}[{j}]": float(v[n][j - 1]) for n in INPUTS for j in (1, 2)}
+    values.update({"delay_rate": dd, "delay_accel": ddd, "delay": 0.2})
+    c.set_many(values)
+    return c
+
+
+def test_fmu_outputs_and_adaptive_states_follow_the_laws(fmus):
+    rng = np.random.default_rng(5)
+    v, dd, ddd = _random_case(rng)
+    c = _controller(fmus["NtsmController"], v, dd, ddd)
+    c.start()
+    h, kd = 1e-3, ref.MASTER_K
+    state = {"I": np.zeros(2), "W": np.zeros((7, 2)), "om": 0.0}
+    for k in range(1, 51):  # inputs held: the FMU's Euler updates against numpy's
+        tau, e, s, phi = ref.controller(kd, state, v["q"], v["dq"], v["qr"], v["dqr"], v["ddqr"], dd, ddd)
+        got = c.get("tau[1]", "tau[2]", "e[1]", "e[2]", "s[1]", "s[2]", "W_norm", "omega_hat")
+        np.testing.assert_allclose(got[:6], np.concatenate([tau, e, s]), rtol=1e-10, atol=1e-10)
+        np.testing.assert_allclose(got[6:], [np.linalg.norm(state["W"]), state["om"]], rtol=1e-10, atol=1e-12)
+        state["I"] = state["I"] + h * ref.sigp(e, kd["r2"])
+        state["W"] = state["W"] + h * kd["Gamma"] * np.outer(phi, s)
+        if np.linalg.norm(s) >= kd["mu"]:
+            state["om"] += h * kd["xi"] * np.linalg.norm(s)
+        c.step_to(k * h)
+    c.close()
+
+
+def test_dead_zone_freezes_omega_hat_inside_mu(fmus):
+    # q = qr and q' = qr' with d' = 0 give e = e' = 0 and s = 0 (integral starts at 0).
+    v = {n: np.array([0.3, -0.2]) for n in ("q", "qr")}
+    v.update({n: np.array([0.01, 0.0]) for n in ("dq", "dqr")})
+    v["ddqr"] = np.zeros(2)
+    c = _controller(fmus["NtsmController"], v, 0.0, 0.0)
+    c.start()
+    for k in range(1, 101):
+        c.step_to(k * 1e-3)
+        s1, s2, om = c.get("s[1]", "s[2]", "omega_hat")
+        assert np.hypot(s1, s2) < 0.05
+        assert om == 0.0
+    c.close()
+    # and outside the dead zone it integrates xi ||s||
+    st, k = AdaptiveState(), NtsmGains()
+    out = ntsm_law(k, RbfNetwork(), (0.5, 0.0), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), 0.0, 0.0,
+                   st.integral, st.W, st.omega)
+    st.advance(k, out, 1e-3)
+    assert st.omega == 1e-3 * k.xi * np.hypot(*out.s) > 0

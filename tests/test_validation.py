@@ -1,0 +1,41 @@
+"""Every FMU the project builds passes fmpy's validation, and its interface is the contract."""
+from __future__ import annotations
+
+import pytest
+from fmpy import read_model_description
+from fmpy.validation import validate_fmu
+
+from orchestrator import build
+
+CONTRACT = {
+    "TwoLinkArm": {"inputs": {"tau[1]": "N.m", "tau[2]": "N.m", "F[1]": "N", "F[2]": "N"},
+                   "outputs": {"q[1]": "rad", "q[2]": "rad", "dq[1]": "rad/s", "dq[2]": "rad/s",
+                               "ddq[1]": "rad/s2", "ddq[2]": "rad/s2"}},
+    "DelayChannel": {"inputs": {f"u[{i}]": None for i in range(1, 7)},
+                     "outputs": {**{f"y[{i}]": None for i in range(1, 7)}, "delay": "s", "delay_rate": None,
+                                 "delay_accel": "1/s", "next_event_time": "s"}},
+    "NtsmController": {"inputs": {**{f"{n}[{j}]": u for n, u in (("q", "rad"), ("dq", "rad/s"), ("qr", "rad"),
+                                                                  ("dqr", "rad/s"), ("ddqr", "rad/s2")) for j in (1, 2)},
+                                  "delay": "s", "delay_rate": None, "delay_accel": "1/s"},
+                       "outputs": {**{f"{n}[{j}]": u for n, u in (("tau", "N.m"), ("e", "rad"), ("s", "rad/s"))
+                                      for j in (1, 2)}, "W_norm": None, "omega_hat": "N.m"}},
+    "Operator": {"inputs": {}, "outputs": {"F[1]": "N", "F[2]": "N", "next_event_time": "s"}},
+    "Environment": {"inputs": {"q[1]": "rad", "q[2]": "rad", "dq[1]": "rad/s", "dq[2]": "rad/s"},
+                    "outputs": {"F[1]": "N", "F[2]": "N"}},
+}
+FEEDTHROUGH = {"TwoLinkArm": False, "DelayChannel": False, "NtsmController": True, "Operator": False, "Environment": True}
+
+
+@pytest.mark.parametrize("model", sorted(build.MODELS))
+def test_fmpy_validate_finds_no_problem(fmus, model):
+    assert validate_fmu(str(fmus[model])) == []
+
+
+@pytest.mark.parametrize("model", sorted(build.MODELS))
+def test_interface_names_units_causality_and_feedthrough(fmus, model):
+    md = read_model_description(str(fmus[model]))
+    got = {c: {v.name: v.unit for v in md.modelVariables if v.causality == c} for c in ("input", "output")}
+    assert got["input"] == CONTRACT[model]["inputs"]
+    assert got["output"] == CONTRACT[model]["outputs"]
+    deps = {len(u.dependencies) > 0 for u in md.outputs}
+    assert deps == {FEEDTHROUGH[model]}
