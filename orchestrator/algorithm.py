@@ -66,7 +66,8 @@ class Observer(Protocol):
 
 @dataclass
 class RunStats:
-    """What a run did: steps taken, wall time (s), time inside each instance (s)."""
+    """What a run did: steps taken, wall time of set-up and stepping (s), stop tick,
+    and (profiled runs) the time spent inside each instance's FMI calls (s)."""
 
     steps: int
     wall_time: float
@@ -224,6 +225,7 @@ class MasterAlgorithm:
             for obs in self.observers:
                 obs.on_start(ticks, self.values)
             ticks, steps = self._step_loop(self._stage_plan(slaves, fmu_time), ex)
+            wall = time.perf_counter() - wall0  # set-up and stepping; not the observers' writing
             for s in slaves.values():
                 s.terminate()
             ok = True
@@ -236,7 +238,7 @@ class MasterAlgorithm:
                 except Exception:  # noqa: BLE001 - freeing after a failure must not mask it
                     LOG.debug("could not free %s", s.name, exc_info=not ok)
             shutil.rmtree(workdir, ignore_errors=True)
-        return RunStats(steps, time.perf_counter() - wall0, ticks, fmu_time)
+        return RunStats(steps, wall, ticks, fmu_time)
 
     def _step_loop(self, plan, ex) -> tuple[int, int]:
         values, observers = self.values, self.observers
