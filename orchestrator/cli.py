@@ -4,7 +4,6 @@ from __future__ import annotations
 import argparse
 import logging
 import statistics
-import sys
 from pathlib import Path
 
 from rich.console import Console

@@ -14,7 +14,6 @@ class's own declarations (:class:`teleopmodels.fmi.FmuFace`):
 """
 from __future__ import annotations
 
-import importlib
 import os
 import sys
 import tempfile

@@ -14,7 +14,6 @@ from conftest import PROJECT, SCENARIOS
 from orchestrator.algorithm import coupling_order
 from orchestrator.run import load_system, run_scenario, simulate
 from orchestrator.scenario import ScenarioError
-from orchestrator.slave import SlaveError
 
 PAPER = json.loads((SCENARIOS / "paper.json").read_text())
 

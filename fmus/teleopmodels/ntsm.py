@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from math import sqrt
-from typing import List, Tuple
+from typing import List
 
 from .arm import Vec2, Z, coriolis, gravity, inertia
 from .sliding import RbfNetwork, norm2, sig
