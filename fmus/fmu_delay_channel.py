@@ -39,21 +39,24 @@ class DelayChannel(FmuFace):
         self.output("next_event_time", "s", "next time event of the channel (inf: none)", discrete=True)
         self.next_event_time = float("inf")
         self._model = m
-        self._history = SampleHistory(WIDTH)
+        self._history = SampleHistory()
         self._read_u = self.vector_reader("u", WIDTH)
         self._write_y = self.vector_writer("y", WIDTH)
 
     def initialize(self) -> None:
         self._model = DelayModel(self.delay_kind, self.d0, tuple(self.vector("a", 3)), tuple(self.vector("w", 3)))
         self._horizon = self._model.upper_bound()
-        self._history = SampleHistory(WIDTH)
+        self._history = SampleHistory()
+        self._trim_at = 4096
         self._sample(self.start_time)
         self._publish(self.start_time)
 
     def _sample(self, t: float) -> None:
-        self._history.append(t, self._read_u())
-        if len(self._history.times) > 4096:  # amortised: forget what no delay can reach
-            self._history.forget_before(t - self._horizon)
+        history = self._history
+        history.append(t, self._read_u())
+        if len(history.times) > self._trim_at:  # amortised: forget what no delay can reach
+            history.forget_before(t - self._horizon)
+            self._trim_at = max(4096, 2 * len(history.times))
 
     def _publish(self, t: float) -> None:
         d, dd, ddd = self._model.derivatives(t)

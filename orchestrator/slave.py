@@ -84,9 +84,10 @@ class Slave:
             self.failed = True
             raise SlaveError(self.name, call, status, self.time)
 
-    def _checked(self, call: str, fn, *args) -> None:
+    def _checked(self, call: str, fn, *args):
+        """``fn(*args)`` (an fmpy call), its exception turned into a SlaveError."""
         try:
-            fn(*args)
+            return fn(*args)
         except Exception as exc:  # fmpy raises FMICallException with the status
             status = getattr(exc, "status", 3)
             self.failed = True
@@ -122,9 +123,7 @@ class Slave:
 
     def get_real(self, vrs: Sequence[int]) -> list[float]:
         """Unbuffered read (initialization, analysis), checked."""
-        out = []
-        self._checked("fmi2GetReal", lambda: out.extend(self._fmu.getReal(list(vrs))))
-        return out
+        return self._checked("fmi2GetReal", self._fmu.getReal, list(vrs))
 
     # -- the stepping path --------------------------------------------------------
     def bind(self, input_vrs: Sequence[int], inputs: np.ndarray,

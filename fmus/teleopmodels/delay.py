@@ -54,8 +54,7 @@ class SampleHistory:
     newest one replaces it (an input set twice at one communication point).
     """
 
-    def __init__(self, width: int) -> None:
-        self.width = width
+    def __init__(self) -> None:
         self.times: List[float] = []
         self.values: List[Sequence[float]] = []
 
