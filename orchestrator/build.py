@@ -25,6 +25,10 @@ MODELS = {
     "TwoLinkArm": "fmu_two_link_arm.py",
     "DelayChannel": "fmu_delay_channel.py",
     "NtsmController": "fmu_ntsm_controller.py",
+    "Ntsm1Controller": "fmu_ntsm1_controller.py",
+    "Ntsm2Controller": "fmu_ntsm2_controller.py",
+    "PdDampingController": "fmu_pd_damping_controller.py",
+    "PdPlusDampingController": "fmu_pd_plus_damping_controller.py",
     "Operator": "fmu_operator.py",
     "Environment": "fmu_environment.py",
 }

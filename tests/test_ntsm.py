@@ -5,7 +5,7 @@ import numpy as np
 
 import reference as ref
 from conftest import Single
-from teleopmodels.ntsm import AdaptiveState, NtsmGains, ntsm_law
+from teleopmodels.ntsm import NtsmGains, NtsmState, ntsm_law
 from teleopmodels.sliding import RbfNetwork
 
 INPUTS = ("q", "dq", "qr", "dqr", "ddqr")
@@ -73,8 +73,8 @@ def test_dead_zone_freezes_omega_hat_inside_mu(fmus):
         assert om == 0.0
     c.close()
     # and outside the dead zone it integrates xi ||s||
-    st, k = AdaptiveState(), NtsmGains()
+    st, k = NtsmState(), NtsmGains()
     out = ntsm_law(k, RbfNetwork(), (0.5, 0.0), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), 0.0, 0.0,
-                   st.integral, st.W, st.omega)
+                   st.integral, st.est.W, st.est.omega)
     st.advance(k, out, 1e-3)
-    assert st.omega == 1e-3 * k.xi * np.hypot(*out.s) > 0
+    assert st.est.omega == 1e-3 * k.reach.xi * np.hypot(*out.s) > 0

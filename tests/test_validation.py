@@ -23,7 +23,13 @@ CONTRACT = {
     "Environment": {"inputs": {"q[1]": "rad", "q[2]": "rad", "dq[1]": "rad/s", "dq[2]": "rad/s"},
                     "outputs": {"F[1]": "N", "F[2]": "N"}},
 }
-FEEDTHROUGH = {"TwoLinkArm": False, "DelayChannel": False, "NtsmController": True, "Operator": False, "Environment": True}
+# The comparison controllers swap in for NtsmController: the same names and units,
+# except NTSM2's sliding variable, which is a position (rad).
+_CTRL = CONTRACT["NtsmController"]
+for _m in ("Ntsm1Controller", "Ntsm2Controller", "PdDampingController", "PdPlusDampingController"):
+    CONTRACT[_m] = {"inputs": _CTRL["inputs"], "outputs": dict(_CTRL["outputs"])}
+CONTRACT["Ntsm2Controller"]["outputs"].update({"s[1]": "rad", "s[2]": "rad"})
+FEEDTHROUGH = {m: m.endswith("Controller") or m == "Environment" for m in CONTRACT}
 
 
 @pytest.mark.parametrize("model", sorted(build.MODELS))

@@ -1,8 +1,29 @@
-"""Building blocks of the sliding-mode laws: ``sig`` powers and the RBF network."""
+"""What the sliding-mode laws share: the received error, the torque, the adaptive laws.
+
+Every sliding-mode controller here (the proposed law, NTSM1, NTSM2) is the same
+machine around a different surface ``s``. For side i with local joint state
+``(q, q')`` and the remote signal as received, ``qr = q_j(t - d)`` with its
+derivatives, a law:
+
+1. forms the error and its derivatives with :func:`received_error`;
+2. evaluates its surface ``s`` and the joint acceleration ``a`` that keeps ``s``
+   still on the nominal model (the bracket of eq. 15), plus the velocity ``v`` that
+   multiplies ``C0`` (``q' - s`` for a surface of the form ``e' + f(e)``, which makes
+   ``s' = M^-1 (-C s + ...)`` and so uses the skew symmetry of ``M' - 2C``);
+3. applies :func:`sliding_torque`: ``tau = M0 a + C0 v + G0`` (eq. 15)
+   ``- K1 s - K2 sig(s)^sigma`` (eq. 16) ``- W^T phi - (omega + eta) s / (||s|| + delta)``
+   (eq. 17, ``delta = 0`` for the paper's law; ``s = 0`` switches the term off);
+4. advances ``W_hat`` and ``omega_hat`` by :class:`Estimates` (eqs. 18, 20).
+
+``M0, C0, G0`` are the nominal model of :mod:`teleopmodels.arm`.
+"""
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from math import copysign, exp, sqrt
 from typing import List, Sequence, Tuple
+
+from .arm import Vec2, Z, coriolis, gravity, inertia
 
 
 def sig(x: float, r: float) -> float:
@@ -36,3 +57,95 @@ class RbfNetwork:
         s2 = sum(xi * xi for xi in x)
         n, k = len(x), self.inv_2b2
         return [exp(-(s2 - 2.0 * c * s1 + n * c * c) * k) for c in self.centres]
+
+
+@dataclass(frozen=True)
+class ReachingGains:
+    """Gains of eqs. (16)-(20) and the nominal model; defaults are the master side of
+    section IV. The comparison laws NTSM1 and NTSM2 reuse them, so that only the
+    surface differs."""
+
+    K1: Vec2 = (11.8, 11.2)
+    K2: Vec2 = (8.0, 7.8)
+    sigma: float = 0.12
+    Gamma: float = 17.8
+    mu: float = 0.05
+    xi: float = 1.1
+    eta: float = 0.5
+    #: Boundary layer of eq. (17): ``s / (||s|| + delta)``; 0 is the paper's law.
+    delta: float = 0.0
+    #: ``||s|| + delta`` at or below which the switching term of eq. (17) is off (typo 8).
+    s_eps: float = 1e-9
+    z_nom: Z = (2.5, 0.7, 0.8, 3.0, 0.8)
+    g: float = 9.8
+
+
+@dataclass(frozen=True)
+class LawOutput:
+    """One evaluation of a law: torque (N m), error (rad), surface s, phi (RBF layer)."""
+
+    tau: Vec2
+    e: Vec2
+    s: Vec2
+    phi: List[float]
+
+
+def received_error(q: Vec2, dq: Vec2, qr: Vec2, dqr: Vec2, ddqr: Vec2, d_rate: float,
+                   d_accel: float) -> Tuple[Vec2, Vec2, Vec2]:
+    """``e = q - qr`` (rad), ``e' = q' - qr' (1 - d')`` (rad/s), eqs. (10)-(11), and the
+    second derivative of the received signal ``q_j(t - d(t))``,
+    ``qr'' (1 - d')^2 - qr' d''`` (rad/s^2). A law designed for a constant delay
+    passes ``d' = d'' = 0``."""
+    one_m = 1.0 - d_rate
+    e = (q[0] - qr[0], q[1] - qr[1])
+    de = (dq[0] - dqr[0] * one_m, dq[1] - dqr[1] * one_m)
+    ref = (ddqr[0] * one_m * one_m - dqr[0] * d_accel, ddqr[1] * one_m * one_m - dqr[1] * d_accel)
+    return e, de, ref
+
+
+def sliding_torque(k: ReachingGains, net: RbfNetwork, q: Vec2, dq: Vec2, a: Vec2, v: Vec2,
+                   s: Vec2, W: List[List[float]], omega: float) -> Tuple[Vec2, List[float]]:
+    """``tau = M0 a + C0 v + G0 - K1 s - K2 sig(s)^sigma - W^T phi - (omega + eta) s / (||s|| + delta)``
+    (N m), with ``phi`` the RBF layer at ``[q; q']``; returns ``(tau, phi)``."""
+    m11, m12, m22 = inertia(k.z_nom, q[1])
+    c11, c12, c21, c22 = coriolis(k.z_nom, q[1], dq[0], dq[1])
+    g1, g2 = gravity(k.z_nom, k.g, q[0], q[1])
+    s1, s2 = s
+    t1 = m11 * a[0] + m12 * a[1] + c11 * v[0] + c12 * v[1] + g1
+    t2 = m12 * a[0] + m22 * a[1] + c21 * v[0] + c22 * v[1] + g2
+    t1 -= k.K1[0] * s1 + k.K2[0] * sig(s1, k.sigma)
+    t2 -= k.K1[1] * s2 + k.K2[1] * sig(s2, k.sigma)
+    phi = net((q[0], q[1], dq[0], dq[1]))
+    for pj, wj in zip(phi, W):
+        t1 -= wj[0] * pj
+        t2 -= wj[1] * pj
+    den = norm2(s1, s2) + k.delta
+    if den > k.s_eps:
+        gain = (omega + k.eta) / den
+        t1 -= gain * s1
+        t2 -= gain * s2
+    return (t1, t2), phi
+
+
+@dataclass
+class Estimates:
+    """The adaptive states W_hat (nodes x 2) and omega_hat (N m), both 0 at the start."""
+
+    W: List[List[float]] = field(default_factory=lambda: [[0.0, 0.0] for _ in range(7)])
+    omega: float = 0.0
+
+    def advance(self, k: ReachingGains, phi: Sequence[float], s: Vec2, h: float) -> None:
+        """Explicit Euler over h seconds with the sample held: ``W' = Gamma phi s^T`` (18),
+        ``omega' = xi ||s||`` if ``||s|| >= mu``, else 0 (the dead zone of 20)."""
+        s1, s2 = s
+        gh = k.Gamma * h
+        for pj, wj in zip(phi, self.W):
+            wj[0] += gh * pj * s1
+            wj[1] += gh * pj * s2
+        ns = norm2(s1, s2)
+        if ns >= k.mu:
+            self.omega += h * k.xi * ns
+
+    def w_norm(self) -> float:
+        """Frobenius norm of W_hat."""
+        return sqrt(sum(a * a + b * b for a, b in self.W))

@@ -1,0 +1,168 @@
+"""The FMI interface shared by every controller FMU, so one swaps for another.
+
+Every controller (``NtsmController``, ``Ntsm1Controller``, ``Ntsm2Controller``,
+``PdDampingController``, ``PdPlusDampingController``) has exactly these inputs and
+outputs; only the parameters differ. A law that does not use an input ignores it,
+and an output that a law does not have stays 0 (documented per FMU).
+
+* inputs: ``q[1..2]`` (rad), ``dq[1..2]`` (rad/s) of the local arm; ``qr``, ``dqr``,
+  ``ddqr`` ``[1..2]`` (rad, rad/s, rad/s2) of the remote arm as received; ``delay``,
+  ``delay_rate``, ``delay_accel`` (s, 1, 1/s) of the received signal;
+* outputs: ``tau[1..2]`` (N.m), ``e[1..2] = q - qr`` (rad), ``s[1..2]`` (the sliding
+  variable), ``W_norm`` (Frobenius norm of W_hat), ``omega_hat`` (N.m).
+
+Controllers are sampled with direct feedthrough: the law is evaluated at each
+communication point from the inputs as set, its torque held over the step, and
+the internal states advanced over the step by explicit Euler.
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+from .fmi import FmuFace
+from .pd import PdGains, pd_law
+from .sliding import Estimates, LawOutput, RbfNetwork, ReachingGains
+
+_INPUTS = (("q", "rad", "local joint position"), ("dq", "rad/s", "local joint velocity"),
+           ("qr", "rad", "remote joint position, delayed"), ("dqr", "rad/s", "remote joint velocity, delayed"),
+           ("ddqr", "rad/s2", "remote joint acceleration, delayed"))
+
+
+class ControllerFace(FmuFace):
+    """The common inputs and outputs; a subclass declares its parameters and
+    implements :meth:`initialize` and :meth:`do_step`."""
+
+    FEEDTHROUGH = True
+    author = "teleop-cosim"
+    #: Unit of the sliding variable s (a law without one leaves s = 0).
+    S_UNIT = "rad/s"
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        for name, unit, what in _INPUTS:
+            for i in (1, 2):
+                self.input(f"{name}[{i}]", 0.0, unit, f"{what}, joint {i}")
+        self.input("delay", 0.0, "s", "delay d of the remote signal")
+        self.input("delay_rate", 0.0, None, "d'")
+        self.input("delay_accel", 0.0, "1/s", "d''")
+        for name, unit, what in (("tau", "N.m", "control torque"), ("e", "rad", "synchronization error q - qr"),
+                                 ("s", self.S_UNIT, "sliding variable")):
+            for i in (1, 2):
+                self.output(f"{name}[{i}]", unit, f"{what}, joint {i}")
+        self.output("W_norm", None, "Frobenius norm of W_hat")
+        self.output("omega_hat", "N.m", "estimated uncertainty bound")
+
+    def gain_pair(self, name: str, default: Sequence[float], unit: str | None, what: str) -> None:
+        """Declare the parameters ``name[1]``, ``name[2]``."""
+        for i in (1, 2):
+            self.parameter(f"{name}[{i}]", float(default[i - 1]), unit, f"{what}, joint {i}")
+
+    def nominal_model(self, z_nom: Sequence[float], g: float) -> None:
+        """Declare the parameters ``z_nom[1..5]`` and ``g`` of the model the law uses."""
+        for i in range(1, 6):
+            self.parameter(f"z_nom[{i}]", z_nom[i - 1], None, f"nominal model z{i}")
+        self.parameter("g", g, "m/s2", "gravity of the nominal model")
+
+    def publish(self, out: LawOutput, w_norm: float, omega: float) -> None:
+        """Write one evaluation of the law to the outputs."""
+        self.tau_1, self.tau_2 = out.tau
+        self.e_1, self.e_2 = out.e
+        self.s_1, self.s_2 = out.s
+        self.W_norm = w_norm
+        self.omega_hat = omega
+
+
+class SlidingModeFace(ControllerFace):
+    """A sliding-mode law over :func:`teleopmodels.sliding.sliding_torque`: declares
+    the reaching gains (16)-(20), the boundary layer and the RBF network, and owns
+    W_hat and omega_hat. A subclass declares its surface gains and implements
+    :meth:`configure` (read them) and :meth:`law` (evaluate at the inputs as set)."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        k = ReachingGains()
+        self.gain_pair("K1", k.K1, "N.m.s/rad", "K1, eq. (16)")
+        self.gain_pair("K2", k.K2, None, "K2, eq. (16)")
+        self.parameter("sigma", k.sigma, None, "exponent sigma of eq. (16), 0 < sigma < 1")
+        self.parameter("Gamma", k.Gamma, None, "adaptation gain of W_hat, eq. (18)")
+        self.parameter("xi", k.xi, None, "adaptation gain of omega_hat, eq. (20)")
+        self.parameter("mu", k.mu, self.S_UNIT, "dead zone of eq. (20)")
+        self.parameter("eta", k.eta, "N.m", "robust gain of eq. (17)")
+        self.parameter("delta", k.delta, self.S_UNIT, "boundary layer of eq. (17): s / (||s|| + delta); 0 = paper")
+        self.parameter("s_eps", k.s_eps, self.S_UNIT, "||s|| + delta at or below which the switching term is off")
+        self.nominal_model(k.z_nom, k.g)
+        self.parameter("rbf_nodes", 7, None, "number of RBF nodes")
+        self.parameter("rbf_c0", -1.5, None, "centre of the first RBF node (every input dimension)")
+        self.parameter("rbf_dc", 0.5, None, "spacing of the RBF centres")
+        self.parameter("rbf_b", 10.0, None, "RBF width b")
+        self.est = Estimates()
+
+    def reaching_gains(self) -> ReachingGains:
+        v = self.vector
+        return ReachingGains(K1=tuple(v("K1", 2)), K2=tuple(v("K2", 2)), sigma=self.sigma, Gamma=self.Gamma,
+                             mu=self.mu, xi=self.xi, eta=self.eta, delta=self.delta, s_eps=self.s_eps,
+                             z_nom=tuple(v("z_nom", 5)), g=self.g)
+
+    def configure(self, reach: ReachingGains) -> None:
+        """Read the surface gains into the law's gains record (``reach`` included)."""
+        raise NotImplementedError
+
+    def law(self) -> LawOutput:
+        """Evaluate the law at the inputs as set and the current internal states."""
+        raise NotImplementedError
+
+    def advance(self, h: float) -> None:
+        """Advance the internal states over h seconds with the last sample held."""
+        self.est.advance(self.reach, self.sample.phi, self.sample.s, h)
+
+    def initialize(self) -> None:
+        self.reach = self.reaching_gains()
+        self.net = RbfNetwork(self.rbf_nodes, self.rbf_c0, self.rbf_dc, self.rbf_b)
+        self.est = Estimates(W=[[0.0, 0.0] for _ in range(self.rbf_nodes)])
+        self.configure(self.reach)
+        self._evaluate()
+
+    def _evaluate(self) -> None:
+        self.sample = self.law()
+        self.publish(self.sample, self.est.w_norm(), self.est.omega)
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        self.advance(step_size)
+        self._evaluate()
+        return True
+
+
+class PdFace(ControllerFace):
+    """A PD-like law (:mod:`teleopmodels.pd`): parameters ``K``, ``B`` (and ``D`` when
+    the defaults have a nonzero D), the nominal model for ``G0``. Stateless: ``s``,
+    ``W_norm`` and ``omega_hat`` stay 0; ``ddqr`` and the delay inputs are not used.
+
+    A subclass must define its own ``__init__`` (passing its default gains): with
+    pythonfmu 0.7.0, a model class that inherits ``__init__`` crashes the host
+    process when a second instance is created."""
+
+    def __init__(self, defaults: PdGains, **kwargs) -> None:
+        super().__init__(**kwargs)
+        k = defaults
+        self.with_d = any(k.D)
+        self.gain_pair("K", k.K, "N.m/rad", "position gain K")
+        if self.with_d:
+            self.gain_pair("D", k.D, "N.m.s/rad", "gain D on the velocity error q' - qr'")
+        self.gain_pair("B", k.B, "N.m.s/rad", "damping gain B on q'")
+        self.nominal_model(k.z_nom, k.g)
+
+    def initialize(self) -> None:
+        v = self.vector
+        self.gains = PdGains(K=tuple(v("K", 2)), D=tuple(v("D", 2)) if self.with_d else (0.0, 0.0),
+                             B=tuple(v("B", 2)), z_nom=tuple(v("z_nom", 5)), g=self.g)
+        self._evaluate()
+
+    def _evaluate(self) -> None:
+        tau, e = pd_law(self.gains, (self.q_1, self.q_2), (self.dq_1, self.dq_2), (self.qr_1, self.qr_2),
+                        (self.dqr_1, self.dqr_2))
+        self.tau_1, self.tau_2 = tau
+        self.e_1, self.e_2 = e
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        self._evaluate()
+        return True
