@@ -1,19 +1,21 @@
-"""The ``python -m orchestrator`` commands: run, build, bench."""
+"""The ``python -m orchestrator`` commands: run, compare, build, bench."""
 from __future__ import annotations
 
 import argparse
 import logging
+import os
 import statistics
 from pathlib import Path
 
 from rich.console import Console
 from rich.table import Table
 
-from . import build
+from . import build, comparison
 from .build import BuildError
 from .run import RESULTS, load_system, run_scenario, simulate
 from .scenario import ScenarioError
 from .slave import SlaveError
+from .study import load_study, run_study
 from .timebase import to_seconds
 
 
@@ -32,6 +34,13 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out", type=Path, help="results folder (default results/<scenario name>)")
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     run.add_argument("--quiet", action="store_true", help="no progress bar, no summary table")
+    cmp = sub.add_parser("compare", help="run a comparison study and write results/<study>/")
+    cmp.add_argument("study", type=Path, help="study JSON file (a base scenario and its variants)")
+    cmp.add_argument("--stop", type=float, help="override the stop time of every variant (s)")
+    cmp.add_argument("--step", type=float, help="override the nominal communication step of every variant (s)")
+    cmp.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+                     help="parallel processes (default: the number of cores; 1 runs here, one after the other)")
+    cmp.add_argument("--out", type=Path, help="results folder (default results/<study name>)")
     b = sub.add_parser("build", help="build the project's FMUs into build/fmus/ (only stale ones unless --force)")
     b.add_argument("models", nargs="*", choices=[[]] + list(build.MODELS), help="models to build (default all)")
     b.add_argument("--force", action="store_true", help="rebuild even if up to date")
@@ -65,6 +74,34 @@ def _bench(args, console: Console) -> None:
     console.print(table)
 
 
+class StudyFailed(RuntimeError):
+    """Some variants of a study did not run to the end."""
+
+
+def _compare(args, console: Console) -> Path:
+    from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeElapsedColumn
+
+    study = load_study(args.study)
+    out = args.out or RESULTS / args.study.stem
+    labels = {name: v.label for name, v in study.variants.items()}
+    with Progress(TextColumn("{task.description:<12}"), BarColumn(), TaskProgressColumn(), TimeElapsedColumn(),
+                  console=console, disable=not console.is_terminal) as bars:
+        tasks = {name: bars.add_task(name, total=1.0) for name in study.variants}
+        results = run_study(study, out, max(1, args.jobs), args.stop, args.step,
+                            report=lambda name, fraction: bars.update(tasks[name], completed=fraction))
+    title = study.description or study.file.stem
+    rows, skipped = comparison.write_comparison(out, title, labels, study.figures, results)
+    if rows:
+        Console().print(comparison.terminal_table(rows, study.file.name))
+    failed = {name: r.error for name, r in results.items() if r.error}
+    if not failed:
+        return out
+    lines = [f"{name}: {error}" for name, error in failed.items()]
+    if skipped:
+        lines.append(f"figures not written: {', '.join(skipped)}")
+    raise StudyFailed("\n".join(lines))
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     console = Console(stderr=True)
@@ -81,14 +118,16 @@ def main(argv: list[str] | None = None) -> int:
             out = args.out or RESULTS / args.scenario.stem
             run_scenario(system, out, figures_on=not args.no_figures, quiet=args.quiet)
             console.print(f"results written to {out}")
+        elif args.command == "compare":
+            console.print(f"results written to {_compare(args, console)}")
         elif args.command == "bench":
             _bench(args, Console())
     except ScenarioError as exc:
         console.print(f"[red]scenario error:[/red] {exc}", highlight=False)
         return 2
-    except (SlaveError, BuildError) as exc:
+    except (SlaveError, BuildError, StudyFailed) as exc:
         console.print(f"[red]error:[/red] {exc}", highlight=False)
-        if args.command == "run":
-            console.print("the time series recorded so far is in the results folder")
+        if args.command in ("run", "compare"):
+            console.print("what was computed so far (time series included) is in the results folder")
         return 1
     return 0

@@ -14,7 +14,8 @@ import numpy as np  # noqa: E402
 from .observers import write_atomically  # noqa: E402
 
 
-def _save(fig, path: Path) -> None:
+def save_png(fig, path: Path) -> None:
+    """Write a matplotlib figure as a PNG (atomically, without a timestamp) and close it."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110, metadata={"Software": None})
     plt.close(fig)
@@ -42,7 +43,7 @@ def write_figures(out: Path, analysis: dict, t: np.ndarray, data: np.ndarray,
         axes[0, 0].set_title(title)
         fig.tight_layout()
         path = out / filename
-        _save(fig, path)
+        save_png(fig, path)
         return path
 
     paths = [

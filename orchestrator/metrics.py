@@ -41,6 +41,12 @@ def settling_time(t: np.ndarray, x: np.ndarray, threshold: float) -> float | Non
     return float(t[above[-1] + 1])
 
 
+def reaching_time(t: np.ndarray, x: np.ndarray, threshold: float) -> float | None:
+    """First time at which |x| is below ``threshold``; None if never."""
+    below = np.nonzero(np.abs(x) < threshold)[0]
+    return float(t[below[0]]) if len(below) else None
+
+
 def total_variation(x: np.ndarray) -> float:
     """Sum of |x[k+1] - x[k]|: how much a signal moves, chattering included."""
     return float(np.abs(np.diff(x)).sum())
@@ -76,10 +82,11 @@ def compute(system: System, t: np.ndarray, data: np.ndarray, columns: Sequence[s
             raise KeyError(f"metrics need '{name}' in the recording")
         return data[:, col[name]]
 
-    forces = operator_windows(system, an["operator"]) if an.get("operator") else []
-    extra = [tuple(w) for w in an.get("windows", [])]
-    threshold = an.get("settle_threshold", 0.01)
     t0, t1 = float(t[0]), float(t[-1])
+    # windows that start after the run (a run cut short by --stop) have no samples
+    forces = [w for w in operator_windows(system, an["operator"]) if w[0] < t1] if an.get("operator") else []
+    extra = [tuple(w) for w in an.get("windows", []) if w[0] < t1]
+    threshold = an.get("settle_threshold", 0.01)
     out: dict = {"time_span": [t0, t1], "force_windows": [list(w) for w in forces],
                  "settle_threshold": threshold, "sides": {}}
     for side in SIDES:
@@ -92,6 +99,7 @@ def compute(system: System, t: np.ndarray, data: np.ndarray, columns: Sequence[s
             joints[f"joint{j}"] = {
                 "rms_error": rms,
                 "peak_error_in_force_window": {f"{a:g}-{b:g}": window_peak(t, e, a, b) for a, b in forces},
+                "reaching_time": reaching_time(t, e, threshold),
                 "settling_time": settling_time(t, e, threshold),
                 "rms_torque": window_rms(t, tau, t0, t1),
                 "peak_torque": float(np.abs(tau).max()),

@@ -13,7 +13,7 @@ from rich.table import Table
 
 from .scenario import System
 
-PACKAGES = ("fmpy", "pythonfmu", "numpy", "scipy", "matplotlib", "jsonschema", "rich")
+PACKAGES = ("fmpy", "pythonfmu", "numpy", "scipy", "matplotlib", "jsonschema", "rich", "tabulate")
 
 
 def _sha256(path: Path) -> str:

@@ -11,9 +11,10 @@ import json
 import logging
 import sys
 from pathlib import Path
+from typing import Sequence
 
 from . import build, figures, metrics, report
-from .algorithm import MasterAlgorithm, RunStats
+from .algorithm import MasterAlgorithm, Observer, RunStats
 from .observers import ProgressBar, TimeSeriesRecorder, write_atomically
 from .scenario import System, load
 from .timebase import to_ticks
@@ -25,7 +26,13 @@ def load_system(file: Path | str, stop: float | None = None, step: float | None 
                 coupling: str | None = None) -> System:
     """Read a scenario (building the project's FMUs it needs), with optional overrides
     of the experiment's stop time (s), nominal step (s) and coupling scheme."""
-    system = load(file, build.resolve_model)
+    return with_overrides(load(file, build.resolve_model), stop, step, coupling)
+
+
+def with_overrides(system: System, stop: float | None = None, step: float | None = None,
+                   coupling: str | None = None) -> System:
+    """``system`` with its experiment's stop time (s), nominal step (s) or coupling
+    scheme replaced where given."""
     ex = system.experiment
     changes = {}
     if stop is not None:
@@ -41,12 +48,13 @@ def load_system(file: Path | str, stop: float | None = None, step: float | None 
 
 
 def simulate(system: System, csv_path: Path | None = None, progress: bool = False,
-             profile: bool = False) -> tuple[RunStats, TimeSeriesRecorder]:
+             profile: bool = False, observers: Sequence[Observer] = ()) -> tuple[RunStats, TimeSeriesRecorder]:
     """Run the system, recording its ``recording`` variables in memory (and to
-    ``csv_path`` at the end, also after a failure)."""
+    ``csv_path`` at the end, also after a failure); ``observers`` watch it too."""
     algorithm = MasterAlgorithm(system, profile=profile)
     recorder = TimeSeriesRecorder([f"{i}.{v}" for i, v in system.recorded], algorithm.columns, csv_path)
     algorithm.observers.append(recorder)
+    algorithm.observers.extend(observers)
     if progress:
         ex = system.experiment
         algorithm.observers.append(ProgressBar(ex.start, ex.stop, system.file.stem))
@@ -63,18 +71,23 @@ def _log_to(path: Path) -> logging.Handler:
     return handler
 
 
-def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool = False) -> dict | None:
+def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool = False,
+                 observers: Sequence[Observer] = (), origin: dict | None = None) -> tuple[dict | None, TimeSeriesRecorder]:
     """Run and write every result file into ``out``; returns the metrics (None if the
-    scenario has no analysis section). A failure propagates after the time series
-    recorded so far has been written."""
+    scenario has no analysis section) and the recording. A failure propagates after
+    the time series recorded so far has been written. ``origin`` goes into run.json
+    (where a scenario built by a study came from)."""
     out.mkdir(parents=True, exist_ok=True)
     handler = _log_to(out / "run.log")
     try:
-        write_atomically(out / "run.json", json.dumps(report.provenance(system, sys.argv), indent=2) + "\n")
-        stats, recorder = simulate(system, out / "timeseries.csv", progress=not quiet)
+        record = report.provenance(system, sys.argv)
+        if origin:
+            record["origin"] = origin
+        write_atomically(out / "run.json", json.dumps(record, indent=2) + "\n")
+        stats, recorder = simulate(system, out / "timeseries.csv", progress=not quiet, observers=observers)
         logging.getLogger("orchestrator").info("%d steps in %.3f s", stats.steps, stats.wall_time)
         if not system.analysis:
-            return None
+            return None, recorder
         t, data = recorder.table()
         result = metrics.compute(system, t, data, recorder.columns, stats.steps, stats.wall_time)
         write_atomically(out / "metrics.json", json.dumps(result, indent=2) + "\n")
@@ -82,7 +95,7 @@ def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool
             figures.write_figures(out, system.analysis, t, data, recorder.columns)
         if not quiet:
             report.print_summary(result)
-        return result
+        return result, recorder
     finally:
         logging.getLogger("orchestrator").removeHandler(handler)
         handler.close()

@@ -92,10 +92,6 @@ class System:
     document: dict
 
 
-def _schema() -> dict:
-    return json.loads(resources.files(__package__).joinpath("scenario.schema.json").read_text())
-
-
 def _expand(ref: str) -> list[str]:
     """``inst.q[1:2]`` -> ``[inst.q[1], inst.q[2]]``; other references unchanged."""
     m = _SLICE.match(ref)
@@ -115,19 +111,37 @@ def _typed(value, kind: str) -> bool:
     return isinstance(value, str)
 
 
-def load(file: Path | str, resolve_model: Callable[[str], Path | None]) -> System:
-    """Read and validate a scenario. ``resolve_model`` maps a project model name (e.g.
-    ``TwoLinkArm``) to its built FMU, or returns ``None`` for a name it does not know."""
-    file = Path(file)
+def read_json(file: Path) -> dict:
+    """Parse a JSON file; a missing or malformed file is a :class:`ScenarioError`."""
     try:
         doc = json.loads(file.read_text())
     except FileNotFoundError:
         raise ScenarioError(file, "$", "file not found") from None
     except json.JSONDecodeError as exc:
         raise ScenarioError(file, "$", f"not valid JSON: {exc.msg} at line {exc.lineno}, column {exc.colno}") from None
-    errors = sorted(jsonschema.Draft202012Validator(_schema()).iter_errors(doc), key=lambda e: list(e.path))
+    return doc
+
+
+def check_schema(file: Path, doc: dict, schema: str) -> None:
+    """Raise a :class:`ScenarioError` at the first place ``doc`` breaks the package's
+    JSON schema file ``schema``."""
+    rules = json.loads(resources.files(__package__).joinpath(schema).read_text())
+    errors = sorted(jsonschema.Draft202012Validator(rules).iter_errors(doc), key=lambda e: list(e.path))
     if errors:
         raise ScenarioError(file, errors[0].json_path, errors[0].message)
+
+
+def load(file: Path | str, resolve_model: Callable[[str], Path | None]) -> System:
+    """Read and validate a scenario. ``resolve_model`` maps a project model name (e.g.
+    ``TwoLinkArm``) to its built FMU, or returns ``None`` for a name it does not know."""
+    file = Path(file)
+    return from_document(file, read_json(file), resolve_model)
+
+
+def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | None]) -> System:
+    """Validate a scenario document that came from ``file`` (FMU paths are relative to
+    its folder; errors name it) against the schema and the FMUs."""
+    check_schema(file, doc, "scenario.schema.json")
 
     instances: dict[str, Instance] = {}
     for name, spec in doc["instances"].items():

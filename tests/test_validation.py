@@ -1,6 +1,9 @@
 """Every FMU the project builds passes fmpy's validation, and its interface is the contract."""
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
@@ -45,3 +48,27 @@ def test_interface_names_units_causality_and_feedthrough(fmus, model):
     assert got["output"] == CONTRACT[model]["outputs"]
     deps = {len(u.dependencies) > 0 for u in md.outputs}
     assert deps == {FEEDTHROUGH[model]}
+
+
+_TWO_INSTANCES = """
+import sys, tempfile
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+md = read_model_description(sys.argv[1])
+unzipped = extract(sys.argv[1], tempfile.mkdtemp())
+for name in ("first", "second"):
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier,
+                    instanceName=name)
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+"""
+
+
+@pytest.mark.parametrize("model", sorted(build.MODELS))
+def test_two_instances_live_in_one_process(fmus, model):
+    # In a subprocess: pythonfmu 0.7.0 crashed the host on the second instance of a
+    # model class that inherits its __init__ (every scenario has two controllers).
+    proc = subprocess.run([sys.executable, "-c", _TWO_INSTANCES, str(fmus[model])], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[-2000:]

@@ -1,0 +1,143 @@
+"""What a comparison study writes: the table (``comparison.md``, ``comparison.csv``)
+and the figures that overlay the variants (the paper's figures 10-13).
+
+One row per variant, from that run's metrics (:mod:`.metrics`), over both sides and
+both joints together:
+
+* RMS error over the run and over each force window: the RMS of the four error
+  signals together, ``sqrt(mean over side and joint of RMS^2)`` (rad);
+* peak ``|e|`` in each force window: the largest over the four (rad);
+* time at which every ``|e|`` has first been below the threshold (start-up
+  convergence), and time after which every ``|e|`` stays below it: the latest of
+  the four (s; empty if one never does);
+* RMS torque: ``sqrt(mean of RMS tau^2)`` over the four torques (N m);
+* torque total variation: the sum over the four torques (N m).
+"""
+from __future__ import annotations
+
+import csv
+import io
+from math import sqrt
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+from tabulate import tabulate
+
+from .figures import plt, save_png
+from .observers import write_atomically
+
+
+def _joints(metrics: dict) -> list[dict]:
+    return [joint for side in metrics["sides"].values() for joint in side["joints"].values()]
+
+
+def row(metrics: dict) -> dict[str, float | None]:
+    """The table's row of one run: column key -> value (see the module doc)."""
+    joints = _joints(metrics)
+    t0, t1 = metrics["time_span"]
+    windows = [f"{a:g}-{b:g}" for a, b in metrics["force_windows"]]
+
+    def rms(values):
+        return sqrt(sum(v * v for v in values) / len(values))
+
+    out: dict[str, float | None] = {}
+    for w in [f"{t0:g}-{t1:g}"] + windows:
+        out[f"rms_e_{w}"] = rms([j["rms_error"][w] for j in joints])
+    for w in windows:
+        out[f"peak_e_{w}"] = max(j["peak_error_in_force_window"][w] for j in joints)
+    for key in ("reaching_time", "settling_time"):
+        times = [j[key] for j in joints]
+        out[f"{key.split('_')[0]}_{metrics['settle_threshold']:g}"] = None if None in times else max(times)
+    out["rms_tau"] = rms([j["rms_torque"] for j in joints])
+    out["tv_tau"] = sum(j["torque_total_variation"] for j in joints)
+    return out
+
+
+#: Row key prefix -> (heading, short heading for the terminal, unit); {} is the window
+#: or the threshold that follows the prefix in the key.
+_HEADINGS = {
+    "rms_e_": ("RMS e {} s", "RMS e {}", "rad"),
+    "peak_e_": ("peak abs(e) {} s", "peak |e| {}", "rad"),
+    "reaching_": ("abs(e) first < {} rad", "first |e|<{}", "s"),
+    "settling_": ("abs(e) stays < {} rad after", "stays |e|<{}", "s"),
+    "rms_tau": ("RMS tau{}", "RMS tau{}", "N m"),
+    "tv_tau": ("TV tau{}", "TV tau{}", "N m"),
+}
+
+
+def _heading(key: str, short: bool = False) -> str:
+    """Column heading of a row key; ``short`` leaves the unit to the table's caption."""
+    for prefix, (long_form, short_form, unit) in _HEADINGS.items():
+        if key.startswith(prefix):
+            arg = key[len(prefix):]
+            return short_form.format(arg) if short else f"{long_form.format(arg)} ({unit})"
+    raise KeyError(key)
+
+
+def terminal_table(rows: Sequence[tuple[str, dict]], title: str):
+    """The comparison as a rich table, for the terminal."""
+    from rich.table import Table
+
+    keys = list(rows[0][1])
+    table = Table(title=title, caption="e in rad, times in s, tau in N m; see comparison.md")
+    table.add_column("controller")
+    for k in keys:
+        table.add_column(_heading(k, short=True), justify="right")
+    for label, values in rows:
+        table.add_row(label, *["never" if values[k] is None else f"{values[k]:.4g}" for k in keys])
+    return table
+
+
+def write_table(out: Path, rows: Sequence[tuple[str, dict]], title: str) -> None:
+    """``comparison.csv`` (exact numbers, empty for never) and ``comparison.md``."""
+    keys = list(rows[0][1])
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(["controller"] + keys)
+    for label, values in rows:
+        writer.writerow([label] + ["" if values[k] is None else repr(values[k]) for k in keys])
+    write_atomically(out / "comparison.csv", buf.getvalue())
+    body = [[label] + ["never" if values[k] is None else f"{values[k]:.4g}" for k in keys] for label, values in rows]
+    table = tabulate(body, headers=["controller"] + [_heading(k) for k in keys], tablefmt="github",
+                     disable_numparse=True)
+    write_atomically(out / "comparison.md", f"# {title}\n\n{table}\n\nSee the README for how each column is computed.\n")
+
+
+_SIGNALS = {"e": ("synchronization error", "rad"), "tau": ("control torque", "N m")}
+
+
+def write_figure(path: Path, spec: dict, labels: dict[str, str], series: dict[str, dict[str, np.ndarray]]) -> None:
+    """One overlay figure: the side's error (or torque) of each variant in ``spec``,
+    one panel per joint."""
+    signal = spec.get("signal", "e")
+    what, unit = _SIGNALS[signal]
+    fig, axes = plt.subplots(2, 1, figsize=(7.5, 5.6), sharex=True)
+    for j, ax in zip((1, 2), axes):
+        for name in spec["variants"]:
+            s = series[name]
+            ax.plot(s["time"], s[f"{spec['side']}.{signal}[{j}]"], label=labels[name], lw=0.9)
+        ax.set_ylabel(f"joint {j} ({unit})")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="best", fontsize=8)
+    axes[-1].set_xlabel("time (s)")
+    axes[0].set_title(spec.get("title", f"{what}, {spec['side']} side"))
+    fig.tight_layout()
+    save_png(fig, path)
+
+
+def write_comparison(out: Path, title: str, labels: dict[str, str], figures: Sequence[dict],
+                     results: dict) -> tuple[list[tuple[str, dict]], list[str]]:
+    """Write the table over the variants that ran and the figures whose variants all
+    ran; returns the table's rows and the names of the figures left out."""
+    ok = {name: r for name, r in results.items() if r.error is None}
+    rows = [(labels[name], row(r.metrics)) for name, r in ok.items()]
+    if rows:
+        write_table(out, rows, title)
+    skipped = []
+    for spec in figures:
+        if all(name in ok for name in spec["variants"]):
+            write_figure(out / spec["file"], spec, labels, {name: ok[name].series for name in spec["variants"]})
+        else:
+            skipped.append(spec["file"])
+    return rows, skipped

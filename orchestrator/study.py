@@ -1,0 +1,197 @@
+"""A comparison study: one base scenario run once per variant, in parallel processes.
+
+A study file (checked against ``study.schema.json``) names a base scenario and its
+variants. A variant changes instances of the base: an entry with ``fmu`` replaces
+the instance (so a controller FMU swaps for another with the same interface), an
+entry without it updates the instance's parameters. Every variant is validated as
+a scenario before anything runs; an error names the study file and the JSON path
+of the variant at fault.
+
+Each variant runs in its own process (``spawn``: a fresh interpreter, since FMUs
+run inside the host's Python) when more than one job is allowed, or in this process
+otherwise. A run is a function of its scenario alone, so the results do not depend
+on the number of processes.
+"""
+from __future__ import annotations
+
+import copy
+import multiprocessing
+import queue as queue_module
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from . import build
+from .metrics import JOINTS, SIDES
+from .run import run_scenario, with_overrides
+from .scenario import ScenarioError, System, check_schema, from_document, read_json
+
+#: A progress callback: (variant name, fraction of the run done).
+Report = Callable[[str, float], None]
+
+
+@dataclass(frozen=True)
+class Variant:
+    name: str
+    label: str
+    #: The base scenario with the variant's changes applied.
+    document: dict
+
+
+@dataclass(frozen=True)
+class Study:
+    file: Path
+    base: Path
+    description: str
+    variants: dict[str, Variant]
+    figures: list[dict]
+
+
+@dataclass
+class VariantResult:
+    """What a variant's run gives back: its metrics, the error and torque series of
+    both controllers (``{"master.e[1]": array, ...}`` and ``"time"``), or the error
+    that stopped it."""
+
+    name: str
+    metrics: dict | None = None
+    series: dict[str, np.ndarray] | None = None
+    error: str | None = None
+
+
+def _apply(study_file: Path, base_doc: dict, name: str, spec: dict) -> dict:
+    doc = copy.deepcopy(base_doc)
+    for inst, change in spec.get("instances", {}).items():
+        where = f"$.variants.{name}.instances.{inst}"
+        if inst not in doc["instances"]:
+            raise ScenarioError(study_file, where, f"the base scenario has no instance '{inst}'")
+        if "fmu" in change:
+            new = copy.deepcopy(change)
+            if new["fmu"].endswith(".fmu"):  # a path is relative to the study file
+                new["fmu"] = str((study_file.parent / new["fmu"]).resolve())
+            doc["instances"][inst] = new
+        else:
+            doc["instances"][inst].setdefault("parameters", {}).update(change.get("parameters", {}))
+    return doc
+
+
+def load_study(file: Path | str) -> Study:
+    """Read a study and validate every variant as a scenario (building the FMUs)."""
+    file = Path(file)
+    doc = read_json(file)
+    check_schema(file, doc, "study.schema.json")
+    base = (file.parent / doc["base"]).resolve()
+    base_doc = read_json(base)
+    check_schema(base, base_doc, "scenario.schema.json")
+    if "analysis" not in base_doc:
+        raise ScenarioError(file, "$.base", f"{doc['base']} has no analysis section: a study compares metrics")
+    variants = {name: Variant(name, spec.get("label", name), _apply(file, base_doc, name, spec))
+                for name, spec in doc["variants"].items()}
+    for i, fig in enumerate(doc.get("figures", [])):
+        for j, name in enumerate(fig["variants"]):
+            if name not in variants:
+                raise ScenarioError(file, f"$.figures[{i}].variants[{j}]", f"no variant '{name}'")
+    study = Study(file, base, doc.get("description", ""), variants, doc.get("figures", []))
+    for variant in variants.values():
+        variant_system(study, variant)
+    return study
+
+
+def variant_system(study: Study, variant: Variant) -> System:
+    """The system of one variant; an error in what the variant changed names the
+    study file and the variant's JSON path."""
+    try:
+        return from_document(study.base, variant.document, build.resolve_model)
+    except ScenarioError as exc:
+        if exc.file != str(study.base):
+            raise
+        changed = variant.document["instances"].keys() & set(
+            read_json(study.file)["variants"][variant.name].get("instances", {}))
+        for inst in changed:
+            prefix = f"$.instances.{inst}"
+            if exc.path == prefix or exc.path.startswith(prefix + ".") or exc.path.startswith(prefix + "["):
+                raise ScenarioError(study.file, f"$.variants.{variant.name}" + exc.path[1:], exc.message) from None
+        raise ScenarioError(study.file, f"$.variants.{variant.name}",
+                            f"on the base {study.base.name}, {exc.path}: {exc.message}") from None
+
+
+class _Progress:
+    """Observer that reports the fraction of the run done, every 256 steps."""
+
+    def __init__(self, name: str, system: System, report: Report) -> None:
+        ex = system.experiment
+        self._name, self._start, self._span, self._report = name, ex.start, ex.stop - ex.start, report
+        self._n = 0
+
+    def on_start(self, ticks: int, values: np.ndarray) -> None:
+        self._report(self._name, 0.0)
+
+    def on_step(self, ticks: int, values: np.ndarray) -> None:
+        self._n += 1
+        if not self._n & 255:
+            self._report(self._name, (ticks - self._start) / self._span)
+
+    def on_end(self) -> None:
+        self._report(self._name, 1.0)
+
+
+def run_variant(study_file: Path, name: str, out: Path, stop: float | None, step: float | None,
+                report: Report | multiprocessing.Queue | None = None) -> VariantResult:
+    """Run one variant into ``out/<name>/``; a process worker's entry point, so it
+    reloads the study and returns errors as text (exceptions may not unpickle)."""
+    if report is not None and not callable(report):  # a queue from the parent process
+        report = _queue_reporter(report)
+    try:
+        study = load_study(study_file)
+        system = with_overrides(variant_system(study, study.variants[name]), stop, step)
+        observers = [_Progress(name, system, report)] if report else []
+        origin = {"study": str(study.file), "variant": name}
+        metrics, recorder = run_scenario(system, out / name, figures_on=False, quiet=True,
+                                         observers=observers, origin=origin)
+    except Exception as exc:  # noqa: BLE001 - reported per variant; the others go on
+        return VariantResult(name, error=f"{type(exc).__name__}: {exc}")
+    t, data = recorder.table()
+    col = {c: i for i, c in enumerate(recorder.columns)}
+    series = {"time": t}
+    for side in SIDES:
+        ctrl = system.analysis[side]["controller"]
+        for signal in ("e", "tau"):
+            for j in JOINTS:
+                series[f"{side}.{signal}[{j}]"] = data[:, col[f"{ctrl}.{signal}[{j}]"]]
+    return VariantResult(name, metrics, series)
+
+
+def _queue_reporter(q) -> Report:
+    return lambda name, fraction: q.put((name, fraction))
+
+
+def run_study(study: Study, out: Path, jobs: int, stop: float | None = None, step: float | None = None,
+              report: Report | None = None) -> dict[str, VariantResult]:
+    """Run every variant (``jobs`` processes at most; 1 runs them here, one after
+    the other) and return the results in the study's order."""
+    build.ensure_built()  # before the workers start, so that no two build at once
+    names = list(study.variants)
+    results: dict[str, VariantResult] = {}
+    if jobs <= 1:
+        for name in names:
+            results[name] = run_variant(study.file, name, out, stop, step, report)
+        return results
+    ctx = multiprocessing.get_context("spawn")
+    with ctx.Manager() as manager, ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+        q = manager.Queue()
+        pending = {pool.submit(run_variant, study.file, name, out, stop, step, q if report else None)
+                   for name in names}
+        while pending:
+            done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+            for future in done:
+                result = future.result()
+                results[result.name] = result
+            while report:
+                try:
+                    report(*q.get_nowait())
+                except queue_module.Empty:
+                    break
+    return {name: results[name] for name in names}

@@ -1,0 +1,131 @@
+"""Comparison studies: variant errors, the table recomputed from the time series,
+independence from the number of processes, and PD1 under its stability condition."""
+from __future__ import annotations
+
+import copy
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from conftest import SCENARIOS
+from orchestrator.cli import main
+from orchestrator.run import simulate, with_overrides
+from orchestrator.scenario import ScenarioError
+from orchestrator.study import load_study, variant_system
+from teleopmodels.delay import DelayModel
+from teleopmodels.pd import p_damping_stable
+
+COMPARE = json.loads((SCENARIOS / "paper_compare.json").read_text())
+# an operator pulse early in a short run, so the force-window columns have samples
+EARLY_PULSE = {"operator": {"parameters": {"start[1]": 0.3, "end[1]": 0.6, "Fy[1]": 30.0, "start[2]": 0.0, "end[2]": 0.0}}}
+
+
+def _study(tmp_path, doc, name="study.json"):
+    path = tmp_path / name
+    path.write_text(json.dumps(doc))
+    return path
+
+
+def _short_study(tmp_path):
+    doc = {"base": str(SCENARIOS / "paper.json"), "variants": {}, "figures": [
+        {"file": "pd_master.png", "side": "master", "variants": ["proposed", "PD2"]}]}
+    for name in ("proposed", "PD2"):
+        doc["variants"][name] = {"instances": {**copy.deepcopy(COMPARE["variants"][name].get("instances", {})),
+                                               **EARLY_PULSE}}
+    return _study(tmp_path, doc)
+
+
+BAD = {
+    "unknown instance": (lambda d: d["variants"]["PD1"]["instances"].update({"nobody": {"fmu": "Operator"}}),
+                         "$.variants.PD1.instances.nobody", "no instance 'nobody'"),
+    "parameter the new FMU lacks": (
+        lambda d: d["variants"]["PD1"]["instances"]["master_ctrl"]["parameters"].update({"lam[1]": 1.0}),
+        "$.variants.PD1.instances.master_ctrl.parameters['lam[1]']", "has no variable 'lam[1]'"),
+    "unknown variant in a figure": (lambda d: d["figures"][0]["variants"].append("PD3"),
+                                    "$.figures[0].variants[3]", "no variant 'PD3'"),
+    "schema": (lambda d: d["variants"]["PD1"].update({"colour": "red"}),
+               "$.variants.PD1", "Additional properties"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_study_errors_name_the_study_file_and_the_variant(tmp_path, fmus, case):
+    change, path, message = BAD[case]
+    doc = copy.deepcopy(COMPARE)
+    doc["base"] = str(SCENARIOS / "paper.json")
+    change(doc)
+    file = _study(tmp_path, doc)
+    with pytest.raises(ScenarioError) as err:
+        load_study(file)
+    assert err.value.file == str(file)
+    assert err.value.path == path
+    assert message in err.value.message
+
+
+def _columns(path, names):
+    with open(path) as f:
+        header = f.readline().strip().split(",")
+    return np.loadtxt(path, delimiter=",", skiprows=1, usecols=[header.index(n) for n in names])
+
+
+def test_comparison_row_is_recomputed_from_the_time_series(tmp_path, fmus):
+    out = tmp_path / "out"
+    assert main(["compare", str(_short_study(tmp_path)), "--stop", "1.0", "--jobs", "2", "--out", str(out)]) == 0
+    with open(out / "comparison.csv") as f:
+        rows = {r["controller"]: r for r in csv.DictReader(f)}
+    assert list(rows) == ["proposed", "PD2"]
+    assert (out / "pd_master.png").stat().st_size > 0
+    # PD2's row, from its timeseries.csv with plain numpy (no orchestrator code)
+    names = ["time"] + [f"{c}.{s}[{j}]" for s in ("e", "tau") for c in ("master_ctrl", "slave_ctrl") for j in (1, 2)]
+    d = _columns(out / "PD2" / "timeseries.csv", names)
+    t, e, tau = d[:, 0], d[:, 1:5], d[:, 5:9]
+
+    def rms(x, a, b):
+        m = (t >= a) & (t <= b)
+        return np.sqrt(np.mean([np.trapezoid(xi[m] ** 2, t[m]) / (t[m][-1] - t[m][0]) for xi in x.T]))
+
+    pulse = (t >= 0.3) & (t <= 0.6)
+    expect = {"rms_e_0-1": rms(e, 0, 1), "rms_e_0.3-0.6": rms(e, 0.3, 0.6), "peak_e_0.3-0.6": np.abs(e[pulse]).max(),
+              "rms_tau": rms(tau, 0, 1), "tv_tau": np.abs(np.diff(tau, axis=0)).sum()}
+    for key, value in expect.items():
+        assert float(rows["PD2"][key]) == pytest.approx(value, rel=1e-12), key
+    # PD2 has not brought every joint below 0.01 rad within 1 s; the proposed law has
+    assert (np.abs(e) >= 0.01).any(axis=0).all() and np.abs(e).min(axis=0).max() >= 0.01
+    assert rows["PD2"]["reaching_0.01"] == rows["PD2"]["settling_0.01"] == ""
+    p = _columns(out / "proposed" / "timeseries.csv", names)
+    first = max(p[np.argmax(np.abs(p[:, j]) < 0.01), 0] for j in range(1, 5))
+    assert float(rows["proposed"]["reaching_0.01"]) == first
+
+
+def test_results_do_not_depend_on_the_number_of_processes(tmp_path, fmus):
+    study = _short_study(tmp_path)
+    for jobs in ("1", "2"):
+        assert main(["compare", str(study), "--stop", "0.5", "--jobs", jobs, "--out", str(tmp_path / jobs)]) == 0
+    for f in ("comparison.csv", "proposed/timeseries.csv", "PD2/timeseries.csv", "PD2/metrics.json"):
+        one, two = (tmp_path / "1" / f).read_bytes(), (tmp_path / "2" / f).read_bytes()
+        if f.endswith("metrics.json"):  # equal but for the wall time
+            one, two = (json.loads(x) for x in (one, two))
+            one.pop("wall_time_s"), two.pop("wall_time_s")
+        assert one == two, f
+
+
+def test_pd1_with_gains_that_satisfy_its_condition_keeps_errors_bounded(fmus):
+    study = load_study(SCENARIOS / "paper_compare.json")
+    system = with_overrides(variant_system(study, study.variants["PD1"]), stop=4.0)
+    p = {name: {k: v[2] for k, v in system.instances[name].parameters.items()}
+         for name in ("master_ctrl", "slave_ctrl", "channel_ms", "channel_sm")}
+    bound = {c: DelayModel(int(p[c]["delay_kind"]), p[c]["d0"], tuple(p[c][f"a[{i}]"] for i in (1, 2, 3)),
+                           tuple(p[c][f"w[{i}]"] for i in (1, 2, 3))).upper_bound() for c in ("channel_ms", "channel_sm")}
+    for j in (1, 2):
+        m, s = p["master_ctrl"], p["slave_ctrl"]
+        assert p_damping_stable(m[f"K[{j}]"], m[f"B[{j}]"], bound["channel_sm"], s[f"K[{j}]"], s[f"B[{j}]"], bound["channel_ms"])
+    _, rec = simulate(system)
+    t, data = rec.table()
+    col = {c: i for i, c in enumerate(rec.columns)}
+    e = np.abs(data[:, [col[f"{c}.e[{j}]"] for c in ("master_ctrl", "slave_ctrl") for j in (1, 2)]])
+    e0 = e[0].max()  # 0.15 rad: the initial offset of the master's joint 2
+    assert np.isfinite(e).all()
+    assert e.max() < 2 * e0
+    assert e[t >= 3.5].max() < e0  # and it is on its way down
