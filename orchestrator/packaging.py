@@ -67,7 +67,8 @@ def package(script: Path, fmu_path: Path) -> None:
     instance = cls(instance_name="packaging")
     with tempfile.TemporaryDirectory(prefix="teleop_build_") as tmp:
         built = FmuBuilder.build_FMU(script, dest=Path(tmp) / f"{cls.__name__}.fmu",
-                                     project_files=[models_dir])
+                                     project_files=[models_dir], canGetAndSetFMUstate=True,
+                                     canSerializeFMUstate=True)
         fd, partial = tempfile.mkstemp(suffix=".fmu.partial", dir=fmu_path.parent)
         os.close(fd)
         with zipfile.ZipFile(built) as src, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as dst:

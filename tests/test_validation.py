@@ -41,6 +41,19 @@ def test_fmpy_validate_finds_no_problem(fmus, model):
 
 
 @pytest.mark.parametrize("model", sorted(build.MODELS))
+def test_fmutool_check_finds_no_problem(fmus, model):
+    # fmu-manipulation-toolbox's checker, a second validator next to fmpy's
+    code = "import sys; from fmu_manipulation_toolbox.cli.fmutool import fmutool; sys.exit(fmutool())"
+    proc = subprocess.run([sys.executable, "-c", code, "-input", str(fmus[model]), "-check"],
+                          capture_output=True, text=True)
+    report = proc.stdout + proc.stderr
+    assert proc.returncode == 0, report
+    assert "This FMU seems to be compliant with FMI-2.0." in report
+    assert "No semantic error against the FMI-2 standard." in report
+    assert not [line for line in report.splitlines() if line.split("|")[0].strip() in ("WARNING", "ERROR", "CRITICAL")]
+
+
+@pytest.mark.parametrize("model", sorted(build.MODELS))
 def test_interface_names_units_causality_and_feedthrough(fmus, model):
     md = read_model_description(str(fmus[model]))
     got = {c: {v.name: v.unit for v in md.modelVariables if v.causality == c} for c in ("input", "output")}

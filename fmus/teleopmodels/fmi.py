@@ -18,11 +18,17 @@ Conventions every FMU here follows (the master algorithm relies on them):
   state alone, and ``ModelStructure`` says so (``dependencies=""``).
 * An output named ``next_event_time`` announces the FMU's next time event (s,
   ``inf`` if none); a step that ends within :data:`EVENT_SNAP` of it ends exactly on it.
+* ``fmi2GetFMUstate`` / ``fmi2SetFMUstate`` save and restore the whole instance:
+  every variable and every internal state (integrators, sample histories, adaptive
+  weights), and ``fmi2SerializeFMUstate`` turns such a state into bytes (pickle).
 """
 from __future__ import annotations
 
+import copy
+import pickle
+import types
 from operator import attrgetter
-from typing import ClassVar, Dict, List
+from typing import Any, ClassVar, Dict, List
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
 
@@ -31,6 +37,12 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variab
 EVENT_SNAP = 1e-10
 
 _TYPES = {float: Real, int: Integer, bool: Boolean}
+
+#: Instance attributes that are not the model's state: pythonfmu's own (the variable
+#: table, whose getters and setters are closures over the instance, the log queue)
+#: and the lookup caches, which the instance rebuilds on demand.
+_NOT_STATE = frozenset({"vars", "instance_name", "resources", "visible", "log_queue", "guid", "logger",
+                        "units", "_name_cache", "_getter_cache"})
 
 
 def attribute_name(name: str) -> str:
@@ -137,6 +149,24 @@ class FmuFace(Fmi2Slave):
 
     def set_real(self, vrs, values):
         self.__dict__.update(zip(self._names(tuple(vrs)), values))
+
+    # FMU state: a deep copy of every instance attribute but pythonfmu's bookkeeping
+    # and the functions bound to this instance (fast accessors, which stay valid).
+    # One deepcopy over the whole dict keeps objects shared between attributes shared.
+    def _get_fmu_state(self) -> Dict[str, Any]:
+        return copy.deepcopy({k: v for k, v in self.__dict__.items()
+                              if k not in _NOT_STATE and not isinstance(v, types.FunctionType)})
+
+    def _set_fmu_state(self, state: Dict[str, Any]) -> None:
+        self.__dict__.update(copy.deepcopy(state))
+
+    @staticmethod
+    def _fmu_state_to_bytes(state: Dict[str, Any]) -> bytes:
+        return pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
+
+    @staticmethod
+    def _fmu_state_from_bytes(state: bytes) -> Dict[str, Any]:
+        return pickle.loads(state)  # noqa: S301 - bytes this FMU produced itself
 
 
 def snap_to_event(t_end: float, event: float) -> float:

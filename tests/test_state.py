@@ -1,0 +1,60 @@
+"""FMU state: every FMU saves and restores its whole internal state, in memory and
+serialized, so a run rolled back and replayed gives the same bits."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import Single
+from orchestrator import build
+
+STEPS, SAVE_AT, H = 400, 250, 1e-3
+#: Parameters that make each model's outputs move within the 0.4 s of the test.
+PARAMETERS = {"Operator": {"start[1]": 0.3, "end[1]": 0.35},
+              "Environment": {"wall": True, "c": 0.0},
+              "DelayChannel": {"d0": 0.1, "a[1]": 0.02, "a[2]": 0.02, "a[3]": 0.01}}
+
+
+def _inputs(single: Single) -> list[dict[str, float]]:
+    """One set of input values per step, smooth enough to keep every model in range."""
+    names = [v.name for v in single.md.modelVariables if v.causality == "input"]
+    phase = np.random.default_rng(7).uniform(0, 6, len(names))
+    return [{n: float(0.3 * np.sin(3 * k * H + p)) for n, p in zip(names, phase)} for k in range(STEPS)]
+
+
+def _run(single: Single, inputs, start: int, stop: int) -> list[list[float]]:
+    """Steps ``start .. stop - 1`` with their inputs; the outputs after each step."""
+    outputs = [v.name for v in single.md.modelVariables if v.causality == "output"]
+    rows = []
+    for k in range(start, stop):
+        single.set_many(inputs[k])
+        single.step_to((k + 1) * H)
+        rows.append(single.get(*outputs))
+    return rows
+
+
+@pytest.mark.parametrize("model", sorted(build.MODELS))
+def test_rollback_and_replay_give_the_same_bits(fmus, model):
+    c = Single(fmus[model], PARAMETERS.get(model))
+    assert c.md.coSimulation.canGetAndSetFMUstate and c.md.coSimulation.canSerializeFMUstate
+    inputs = _inputs(c)
+    c.set_many(inputs[0])
+    c.start()
+    _run(c, inputs, 0, SAVE_AT)
+    fmu, t_saved = c.slave._fmu, c.t
+    saved = fmu.getFMUstate()
+    blob = fmu.serializeFMUstate(saved)
+    reference = _run(c, inputs, SAVE_AT, STEPS)
+    assert any(row != reference[0] for row in reference), "outputs must move for the test to mean anything"
+
+    fmu.setFMUstate(saved)  # roll back in memory
+    c.t = t_saved
+    assert _run(c, inputs, SAVE_AT, STEPS) == reference
+
+    restored = fmu.deSerializeFMUstate(blob)  # and from the serialized bytes
+    fmu.setFMUstate(restored)
+    c.t = t_saved
+    assert _run(c, inputs, SAVE_AT, STEPS) == reference
+    fmu.freeFMUstate(saved)
+    fmu.freeFMUstate(restored)
+    c.close()
