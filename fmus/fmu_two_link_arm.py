@@ -1,7 +1,7 @@
 """FMU ``TwoLinkArm``: the 2-link arm of :mod:`teleopmodels.arm`, RK4 inside ``doStep``."""
 from math import isfinite
 
-from teleopmodels.arm import ArmParams, acceleration, rk4_step
+from teleopmodels.arm import ArmParams, rk4_step
 from teleopmodels.fmi import FmuFace
 
 _DEFAULT = ArmParams()
@@ -48,7 +48,7 @@ class TwoLinkArm(FmuFace):
         for i in (1, 2):
             self.output(f"dq[{i}]", "rad/s", f"joint velocity {i}")
         for i in (1, 2):
-            self.output(f"ddq[{i}]", "rad/s2", f"joint acceleration {i} at the end of the step, inputs held")
+            self.output(f"ddq[{i}]", "rad/s2", f"joint acceleration {i} at the end of the last step, inputs held (0 at the start)")
         self._params = p
         self._z = p.z_true
 
@@ -61,9 +61,11 @@ class TwoLinkArm(FmuFace):
         if self.substeps < 1:
             raise ValueError(f"substeps must be >= 1, got {self.substeps}")
         self._z = self._params.z_true
-        q, dq = (self.q0_1, self.q0_2), (self.dq0_1, self.dq0_2)
-        self._publish(q, dq, acceleration(self._params, self._z, self.start_time, q, dq,
-                                          (self.tau_1, self.tau_2), (self.F_1, self.F_2)))
+        # ddq is the acceleration over the last step, so 0 before the first one (the
+        # history convention for t <= 0): the outputs depend on no input, also in
+        # initialization mode, as ModelStructure declares, and every importer's
+        # initialization gives the same values whatever order it propagates them in.
+        self._publish((self.q0_1, self.q0_2), (self.dq0_1, self.dq0_2), (0.0, 0.0))
 
     def _publish(self, q, dq, ddq) -> None:
         self.q_1, self.q_2 = q

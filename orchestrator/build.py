@@ -1,7 +1,9 @@
 """Which FMUs the project builds, and building them when missing or stale.
 
-The sources are ``fmus/fmu_*.py`` plus the ``teleopmodels`` package they bundle;
-the FMUs go to the git-ignored ``build/fmus/``. An FMU is stale when the SHA-256 of
+The sources are ``fmus/fmu_*.py`` plus the ``teleopmodels`` package they bundle,
+and one model in C (``fmus/c/``: source and modelDescription.xml, compiled here
+against the FMI 2.0 headers that fmpy ships); the FMUs go to the git-ignored
+``build/fmus/``. An FMU is stale when the SHA-256 of
 its sources (script, models package, packaging code, pythonfmu version) differs
 from the one recorded beside it at its last build. Each build runs in a fresh
 interpreter (see :mod:`.packaging`).
@@ -31,6 +33,8 @@ MODELS = {
     "PdPlusDampingController": "fmu_pd_plus_damping_controller.py",
     "Operator": "fmu_operator.py",
     "Environment": "fmu_environment.py",
+    "Recorder": "fmu_recorder.py",
+    "TwoLinkArmC": "c/two_link_arm.c",
 }
 
 
@@ -38,14 +42,25 @@ class BuildError(RuntimeError):
     """An FMU failed to build; the message holds the builder's output."""
 
 
+def is_c_model(model: str) -> bool:
+    return MODELS[model].endswith(".c")
+
+
 def source_hash(model: str) -> str:
     """SHA-256 over everything the FMU of ``model`` is built from."""
     h = hashlib.sha256()
-    files = [SOURCES / MODELS[model], Path(__file__).with_name("packaging.py")]
-    files += sorted((SOURCES / "teleopmodels").glob("*.py"))
+    source = SOURCES / MODELS[model]
+    files = [source, Path(__file__).with_name("packaging.py")]
+    if is_c_model(model):
+        files.append(source.with_name("modelDescription.xml"))
+        tools = ("fmpy",)  # the FMI headers
+    else:
+        files += sorted((SOURCES / "teleopmodels").glob("*.py"))
+        tools = ("pythonfmu",)
     for f in files:
         h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
-    h.update(version("pythonfmu").encode())
+    for tool in tools:
+        h.update(version(tool).encode())
     return h.hexdigest()
 
 
@@ -62,6 +77,14 @@ def build(model: str) -> Path:
     """Build one FMU (in a subprocess) and record its source hash."""
     BUILD.mkdir(parents=True, exist_ok=True)
     out = fmu_path(model)
+    if is_c_model(model):
+        from .packaging import CompileError, package_c
+        try:
+            package_c(SOURCES / MODELS[model], out)
+        except CompileError as exc:
+            raise BuildError(f"building {model} from fmus/{MODELS[model]} failed:\n{exc}") from None
+        write_atomically(out.with_suffix(".sha256"), source_hash(model) + "\n")
+        return out
     proc = subprocess.run([sys.executable, "-m", "orchestrator.packaging", str(SOURCES / MODELS[model]), str(out)],
                           cwd=PROJECT, capture_output=True, text=True)
     if proc.returncode != 0:

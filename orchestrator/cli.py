@@ -1,4 +1,4 @@
-"""The ``python -m orchestrator`` commands: run, compare, build, bench."""
+"""The ``python -m orchestrator`` commands: run, compare, export-ssp, export-container, build, bench."""
 from __future__ import annotations
 
 import argparse
@@ -10,7 +10,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
-from . import build, comparison
+from . import build, comparison, container, ssp
 from .build import BuildError
 from .run import RESULTS, load_system, run_scenario, simulate
 from .scenario import ScenarioError
@@ -20,7 +20,7 @@ from .timebase import to_seconds
 
 
 def _experiment_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("scenario", type=Path, help="scenario JSON file")
+    p.add_argument("scenario", type=Path, help="scenario JSON file, or an SSP archive (.ssp) or folder")
     p.add_argument("--stop", type=float, help="override the stop time (s)")
     p.add_argument("--step", type=float, help="override the nominal communication step (s)")
     p.add_argument("--coupling", choices=["gauss-seidel", "jacobi"], help="override the coupling scheme")
@@ -41,6 +41,12 @@ def _parser() -> argparse.ArgumentParser:
     cmp.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
                      help="parallel processes (default: the number of cores; 1 runs here, one after the other)")
     cmp.add_argument("--out", type=Path, help="results folder (default results/<study name>)")
+    exp = sub.add_parser("export-ssp", help="write a scenario's system as an SSP 1.0 package")
+    exp.add_argument("scenario", type=Path, help="scenario JSON file")
+    exp.add_argument("out", type=Path, help="an .ssp archive, or a folder for any other name")
+    ctr = sub.add_parser("export-container", help="pack a scenario's system into one FMU with fmucontainer")
+    _experiment_args(ctr)
+    ctr.add_argument("out", type=Path, help="the container .fmu to write")
     b = sub.add_parser("build", help="build the project's FMUs into build/fmus/ (only stale ones unless --force)")
     b.add_argument("models", nargs="*", choices=[[]] + list(build.MODELS), help="models to build (default all)")
     b.add_argument("--force", action="store_true", help="rebuild even if up to date")
@@ -118,6 +124,11 @@ def main(argv: list[str] | None = None) -> int:
             out = args.out or RESULTS / args.scenario.stem
             run_scenario(system, out, figures_on=not args.no_figures, quiet=args.quiet)
             console.print(f"results written to {out}")
+        elif args.command == "export-ssp":
+            console.print(f"SSP written to {ssp.export(load_system(args.scenario), args.out)}")
+        elif args.command == "export-container":
+            system = load_system(args.scenario, args.stop, args.step, args.coupling)
+            console.print(f"container written to {container.build(system, args.out)}")
         elif args.command == "compare":
             console.print(f"results written to {_compare(args, console)}")
         elif args.command == "bench":

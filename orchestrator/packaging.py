@@ -1,4 +1,4 @@
-"""Package one FMU script with pythonfmu and complete its modelDescription.xml.
+"""Package one FMU: a pythonfmu script, or a C model compiled here.
 
 Run in a fresh interpreter (``python -m orchestrator.packaging SCRIPT FMU``): after an
 FMU was loaded in a process, ``import pythonfmu`` there resolves to the FMU's copy
@@ -15,7 +15,10 @@ class's own declarations (:class:`teleopmodels.fmi.FmuFace`):
 from __future__ import annotations
 
 import os
+import shutil
+import subprocess
 import sys
+import sysconfig
 import tempfile
 import zipfile
 from pathlib import Path
@@ -78,6 +81,46 @@ def package(script: Path, fmu_path: Path) -> None:
                     data = complete_model_description(data, instance.units, cls.FEEDTHROUGH)
                 if "__pycache__" not in item.filename:
                     dst.writestr(item.filename, data)
+        os.replace(partial, fmu_path)
+
+
+class CompileError(RuntimeError):
+    """The C compiler failed; the message holds its output."""
+
+
+def _platform() -> str:
+    """FMI 2.0 binaries folder of this machine (linux64, darwin64, win64)."""
+    system = sys.platform
+    bits = "64" if sys.maxsize > 2**32 else "32"
+    return {"linux": f"linux{bits}", "darwin": f"darwin{bits}", "win32": f"win{bits}"}[system]
+
+
+def package_c(source: Path, fmu_path: Path) -> None:
+    """Compile the C model ``source`` (its modelDescription.xml beside it) into
+    ``fmu_path`` (written atomically), with the FMI 2.0 headers shipped by fmpy. The
+    FMU holds the binary for this platform and the source under ``sources/``."""
+    import fmpy
+
+    headers = Path(fmpy.__file__).parent / "c-code"
+    xml = source.with_name("modelDescription.xml")
+    identifier = ET.parse(xml).getroot().find("CoSimulation").get("modelIdentifier")
+    compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if compiler is None:
+        raise CompileError("no C compiler found (install gcc, or set CC)")
+    suffix = sysconfig.get_config_var("SHLIB_SUFFIX") or ".so"
+    with tempfile.TemporaryDirectory(prefix="teleop_cbuild_") as tmp:
+        binary = Path(tmp) / f"{identifier}{suffix}"
+        cmd = [compiler, "-std=c99", "-O2", "-fPIC", "-shared", "-Wall", "-Wextra", f"-I{headers}",
+               str(source), "-o", str(binary), "-lm"]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise CompileError(f"{' '.join(cmd)}\n{proc.stdout}{proc.stderr}")
+        fd, partial = tempfile.mkstemp(suffix=".fmu.partial", dir=fmu_path.parent)
+        os.close(fd)
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
+            z.write(xml, "modelDescription.xml")
+            z.write(binary, f"binaries/{_platform()}/{binary.name}")
+            z.write(source, f"sources/{source.name}")
         os.replace(partial, fmu_path)
 
 

@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
-from . import build, figures, metrics, report
+from . import build, figures, metrics, report, ssp
 from .algorithm import MasterAlgorithm, Observer, RunStats
 from .observers import ProgressBar, TimeSeriesRecorder, write_atomically
 from .scenario import System, load
@@ -24,8 +24,12 @@ RESULTS = build.PROJECT / "results"
 
 def load_system(file: Path | str, stop: float | None = None, step: float | None = None,
                 coupling: str | None = None) -> System:
-    """Read a scenario (building the project's FMUs it needs), with optional overrides
-    of the experiment's stop time (s), nominal step (s) and coupling scheme."""
+    """Read a scenario (building the project's FMUs it needs), or an SSP archive or
+    folder, with optional overrides of the experiment's stop time (s), nominal step
+    (s) and coupling scheme."""
+    file = Path(file)
+    if file.suffix == ".ssp" or file.is_dir():
+        return with_overrides(ssp.load(file, build.resolve_model, step), stop, step, coupling)
     return with_overrides(load(file, build.resolve_model), stop, step, coupling)
 
 

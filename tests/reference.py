@@ -96,7 +96,7 @@ def simulate(T: float, h: float) -> dict[str, np.ndarray]:
     initial_remote = {"m": np.zeros(6), "s": np.array([0.1, 0.15, 0, 0, 0, 0])}  # what each side sees before t = d
     other, w3 = {"m": "s", "s": "m"}, {"m": 8.0, "s": 6.0}  # the master sees d_s (w3 = 8)
     tau = {side: np.zeros(2) for side in "ms"}
-    ddq = {side: plant_accel(arms[side], 0.0, *x[side], np.zeros(2), np.zeros(2)) for side in "ms"}
+    ddq = {side: np.zeros(2) for side in "ms"}  # the arm reports 0 before its first step
     for k in range(n + 1):
         t = k * h
         t_hist[k] = t

@@ -77,13 +77,17 @@ def test_acceleration_matches_a_direct_evaluation(mode):
 
 def test_fmu_ddq_output_is_the_dynamics(fmus):
     params = {"q0[1]": 0.3, "q0[2]": 1.1, "dq0[1]": -0.4, "dq0[2]": 0.9}
+    tau, f = np.array([12.0, -3.0]), np.array([5.0, 30.0])
     arm = Single(fmus["TwoLinkArm"], params)
-    arm.set_many({"tau[1]": 12.0, "tau[2]": -3.0, "F[1]": 5.0, "F[2]": 30.0})
-    got = arm.get("ddq[1]", "ddq[2]")
+    arm.set_many({"tau[1]": tau[0], "tau[2]": tau[1], "F[1]": f[0], "F[2]": f[1]})
+    assert arm.get("ddq[1]", "ddq[2]") == [0.0, 0.0]  # no step yet: the zero history of t <= 0
+    arm.start()
+    assert arm.get("ddq[1]", "ddq[2]") == [0.0, 0.0]
+    arm.step_to(1e-3)
+    q1, q2, v1, v2, a1, a2 = arm.get("q[1]", "q[2]", "dq[1]", "dq[2]", "ddq[1]", "ddq[2]")
     arm.close()
-    expected = ref.plant_accel(ref.MASTER_ARM, 0.0, np.array([0.3, 1.1]), np.array([-0.4, 0.9]),
-                               np.array([12.0, -3.0]), np.array([5.0, 30.0]))
-    np.testing.assert_allclose(got, expected, rtol=1e-12)
+    expected = ref.plant_accel(ref.MASTER_ARM, 1e-3, np.array([q1, q2]), np.array([v1, v2]), tau, f)
+    np.testing.assert_allclose([a1, a2], expected, rtol=1e-12)
 
 
 def test_inertia_is_spd_and_mdot_minus_2c_is_skew():

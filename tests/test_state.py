@@ -33,7 +33,7 @@ def _run(single: Single, inputs, start: int, stop: int) -> list[list[float]]:
     return rows
 
 
-@pytest.mark.parametrize("model", sorted(build.MODELS))
+@pytest.mark.parametrize("model", sorted(set(build.MODELS) - {"Recorder"}))
 def test_rollback_and_replay_give_the_same_bits(fmus, model):
     c = Single(fmus[model], PARAMETERS.get(model))
     assert c.md.coSimulation.canGetAndSetFMUstate and c.md.coSimulation.canSerializeFMUstate
@@ -58,3 +58,26 @@ def test_rollback_and_replay_give_the_same_bits(fmus, model):
     fmu.freeFMUstate(saved)
     fmu.freeFMUstate(restored)
     c.close()
+
+
+def test_a_rolled_back_recorder_forgets_the_undone_steps(fmus, tmp_path):
+    def recording(rollback: bool) -> str:
+        path = tmp_path / f"rec_{rollback}.csv"
+        c = Single(fmus["Recorder"], {"file": str(path)})
+        inputs = _inputs(c)
+        c.set_many(inputs[0])
+        c.start()
+        _run(c, inputs, 0, SAVE_AT)
+        if rollback:
+            fmu, t_saved = c.slave._fmu, c.t
+            saved = fmu.getFMUstate()
+            _run(c, [{n: -v for n, v in row.items()} for row in inputs], SAVE_AT, STEPS)  # to be undone
+            fmu.setFMUstate(saved)
+            c.t = t_saved
+        _run(c, inputs, SAVE_AT, STEPS)
+        c.close()
+        return path.read_text()
+
+    straight = recording(False)
+    assert len(straight.splitlines()) == STEPS + 1
+    assert recording(True) == straight

@@ -25,6 +25,7 @@ CONTRACT = {
     "Operator": {"inputs": {}, "outputs": {"F[1]": "N", "F[2]": "N", "next_event_time": "s"}},
     "Environment": {"inputs": {"q[1]": "rad", "q[2]": "rad", "dq[1]": "rad/s", "dq[2]": "rad/s"},
                     "outputs": {"F[1]": "N", "F[2]": "N"}},
+    "Recorder": {"inputs": {f"x[{i}]": None for i in range(1, 17)}, "outputs": {}},
 }
 # The comparison controllers swap in for NtsmController: the same names and units,
 # except NTSM2's sliding variable, which is a position (rad).
@@ -32,7 +33,8 @@ _CTRL = CONTRACT["NtsmController"]
 for _m in ("Ntsm1Controller", "Ntsm2Controller", "PdDampingController", "PdPlusDampingController"):
     CONTRACT[_m] = {"inputs": _CTRL["inputs"], "outputs": dict(_CTRL["outputs"])}
 CONTRACT["Ntsm2Controller"]["outputs"].update({"s[1]": "rad", "s[2]": "rad"})
-FEEDTHROUGH = {m: m.endswith("Controller") or m == "Environment" for m in CONTRACT}
+CONTRACT["TwoLinkArmC"] = CONTRACT["TwoLinkArm"]  # the C arm swaps in for the pythonfmu one
+FEEDTHROUGH = {m: m.endswith("Controller") or m == "Environment" for m in CONTRACT if m != "Recorder"}
 
 
 @pytest.mark.parametrize("model", sorted(build.MODELS))
@@ -60,7 +62,7 @@ def test_interface_names_units_causality_and_feedthrough(fmus, model):
     assert got["input"] == CONTRACT[model]["inputs"]
     assert got["output"] == CONTRACT[model]["outputs"]
     deps = {len(u.dependencies) > 0 for u in md.outputs}
-    assert deps == {FEEDTHROUGH[model]}
+    assert deps == ({FEEDTHROUGH[model]} if md.outputs else set())
 
 
 _TWO_INSTANCES = """

@@ -30,13 +30,13 @@ import types
 from operator import attrgetter
 from typing import Any, ClassVar, Dict, List
 
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real, String
 
 #: A step end within this many seconds of an announced event is taken to be on it:
 #: ``t + h`` in floating point can miss a tick-exact event time by an ulp.
 EVENT_SNAP = 1e-10
 
-_TYPES = {float: Real, int: Integer, bool: Boolean}
+_TYPES = {float: Real, int: Integer, bool: Boolean, str: String}
 
 #: Instance attributes that are not the model's state: pythonfmu's own (the variable
 #: table, whose getters and setters are closures over the instance, the log queue)
@@ -91,7 +91,7 @@ class FmuFace(Fmi2Slave):
         if unit:
             self.units[name] = unit
 
-    def parameter(self, name: str, value: float | int | bool, unit: str | None = None,
+    def parameter(self, name: str, value: float | int | bool | str, unit: str | None = None,
                   description: str = "") -> None:
         """A fixed parameter, set before initialization; its type is that of ``value``."""
         self._declare(name, value, Fmi2Causality.parameter, unit, description,

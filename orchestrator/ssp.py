@@ -1,0 +1,196 @@
+"""A system as an SSP 1.0 package (System Structure and Parameterization), both ways.
+
+:func:`export` writes a loaded system as ``SystemStructure.ssd`` with the FMUs under
+``resources/``, as an ``.ssp`` archive or a folder: one ``ssd:Component`` per
+instance with a connector for every input and output and its parameter values
+inline (``ssv:ParameterSet``), one ``ssd:Connection`` per scalar connection, and
+``ssd:DefaultExperiment`` with the start and stop time. What SSP 1.0 has no element
+for (nominal and minimum step, coupling, recording, analysis) goes into an
+annotation of type :data:`ANNOTATION`, as the JSON of the scenario's sections, so
+that a package this module wrote reloads to the same system; other tools ignore it.
+
+:func:`load` reads such a package, or any SSD whose components are FMUs, into a
+:class:`~orchestrator.scenario.System`; without the annotation the experiment comes
+from ``DefaultExperiment`` and the step must be given (``--step``).
+"""
+from __future__ import annotations
+
+import atexit
+import io
+import json
+import shutil
+import tempfile
+import zipfile
+from importlib import resources
+from pathlib import Path
+from typing import Callable
+from xml.etree import ElementTree as ET
+
+from .observers import write_atomically
+from .scenario import ScenarioError, System, from_document
+
+SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
+SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
+SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+#: Type of the annotation that carries what SSP 1.0 cannot say.
+ANNOTATION = "org.teleop-cosim.scenario"
+_TC = "urn:teleop-cosim:scenario"
+SSD_NAME = "SystemStructure.ssd"
+#: Name of every component's inline parameter set: hosts that apply only a named set
+#: (ecos: ``--parameterSet``) select this one.
+PARAMETER_SET = "scenario"
+
+for prefix, uri in (("ssd", SSD), ("ssc", SSC), ("ssv", SSV), ("tc", _TC)):
+    ET.register_namespace(prefix, uri)
+
+
+def _q(ns: str, tag: str) -> str:
+    return f"{{{ns}}}{tag}"
+
+
+def _value_text(kind: str, value) -> str:
+    if kind == "Boolean":
+        return "true" if value else "false"
+    return repr(float(value)) if kind == "Real" else str(value)
+
+
+def system_structure(system: System) -> bytes:
+    """The ``SystemStructure.ssd`` of ``system``, FMUs referenced as ``resources/<file>``."""
+    name = system.file.stem
+    root = ET.Element(_q(SSD, "SystemStructureDescription"), version="1.0", name=name)
+    sys_el = ET.SubElement(root, _q(SSD, "System"), name=name)
+    elements = ET.SubElement(sys_el, _q(SSD, "Elements"))
+    for inst in system.instances.values():
+        comp = ET.SubElement(elements, _q(SSD, "Component"), name=inst.name,
+                             type="application/x-fmu-sharedlibrary", source=f"resources/{inst.fmu.name}")
+        connectors = ET.SubElement(comp, _q(SSD, "Connectors"))
+        for var in inst.md.modelVariables:
+            if var.causality in ("input", "output"):
+                conn = ET.SubElement(connectors, _q(SSD, "Connector"), name=var.name, kind=var.causality)
+                ET.SubElement(conn, _q(SSC, var.type))  # units stay in the FMU: SSP would need ssd:Units
+        if inst.parameters:
+            binding = ET.SubElement(ET.SubElement(comp, _q(SSD, "ParameterBindings")), _q(SSD, "ParameterBinding"))
+            values = ET.SubElement(binding, _q(SSD, "ParameterValues"))
+            pset = ET.SubElement(values, _q(SSV, "ParameterSet"), version="1.0", name=PARAMETER_SET)
+            params = ET.SubElement(pset, _q(SSV, "Parameters"))
+            for pname, (kind, _, value) in inst.parameters.items():
+                p = ET.SubElement(params, _q(SSV, "Parameter"), name=pname)
+                ET.SubElement(p, _q(SSV, kind), value=_value_text(kind, value))
+    connections = ET.SubElement(sys_el, _q(SSD, "Connections"))
+    for c in system.connections:
+        ET.SubElement(connections, _q(SSD, "Connection"), startElement=c.source, startConnector=c.output,
+                      endElement=c.destination, endConnector=c.input)
+    doc = system.document
+    ET.SubElement(root, _q(SSD, "DefaultExperiment"), startTime=repr(float(doc["experiment"].get("start", 0.0))),
+                  stopTime=repr(float(doc["experiment"]["stop"])))
+    annotation = ET.SubElement(ET.SubElement(root, _q(SSD, "Annotations")), _q(SSC, "Annotation"), type=ANNOTATION)
+    carried = {k: doc[k] for k in ("description", "experiment", "recording", "analysis") if k in doc}
+    ET.SubElement(annotation, _q(_TC, "Scenario")).text = json.dumps(carried, indent=1)
+    ET.indent(root)
+    return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
+
+
+def export(system: System, out: Path) -> Path:
+    """Write ``system`` to ``out``: an ``.ssp`` archive (written atomically) or, for
+    any other name, a folder with the same content."""
+    ssd = system_structure(system)
+    fmus = {inst.fmu.name: inst.fmu for inst in system.instances.values()}
+    if out.suffix == ".ssp":
+        buf = io.BytesIO()
+        with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
+            z.writestr(SSD_NAME, ssd)
+            for name, path in sorted(fmus.items()):
+                z.write(path, f"resources/{name}")
+        write_atomically(out, buf.getvalue())
+    else:
+        (out / "resources").mkdir(parents=True, exist_ok=True)
+        for name, path in fmus.items():
+            shutil.copyfile(path, out / "resources" / name)
+        write_atomically(out / SSD_NAME, ssd)
+    return out
+
+
+def validate(ssd: bytes) -> list[str]:
+    """Problems of an SSD against the SSP 1.0 XML schema (the copy fmpy ships)."""
+    from lxml import etree
+
+    schema_file = resources.files("fmpy.ssp").joinpath("schema", "SystemStructureDescription.xsd")
+    with resources.as_file(schema_file) as path:
+        schema = etree.XMLSchema(etree.parse(str(path)))
+    if schema.validate(etree.fromstring(ssd)):
+        return []
+    return [f"line {e.line}: {e.message}" for e in schema.error_log]
+
+
+def _unpacked(path: Path) -> Path:
+    """The folder holding SystemStructure.ssd: ``path`` itself, or a temporary copy of
+    the archive's content (removed when the process ends)."""
+    if path.is_dir():
+        if not (path / SSD_NAME).is_file():
+            raise ScenarioError(path, "$", f"no {SSD_NAME} in this folder")
+        return path
+    if not path.is_file():
+        raise ScenarioError(path, "$", "file not found")
+    folder = Path(tempfile.mkdtemp(prefix="teleop_ssp_"))
+    atexit.register(shutil.rmtree, folder, ignore_errors=True)
+    try:
+        with zipfile.ZipFile(path) as z:
+            z.extractall(folder)
+    except zipfile.BadZipFile:
+        raise ScenarioError(path, "$", "not an SSP archive (zip)") from None
+    if not (folder / SSD_NAME).is_file():
+        raise ScenarioError(path, "$", f"no {SSD_NAME} at the top of the archive")
+    return folder
+
+
+def _parameter(el: ET.Element):
+    for kind in ("Real", "Integer", "Boolean", "String"):
+        v = el.find(_q(SSV, kind))
+        if v is not None:
+            text = v.get("value")
+            return {"Real": float, "Integer": int, "Boolean": lambda s: s in ("true", "1"), "String": str}[kind](text)
+    raise ValueError(f"parameter '{el.get('name')}' has no Real, Integer, Boolean or String value")
+
+
+def document(path: Path, step: float | None = None) -> tuple[Path, dict]:
+    """The scenario document of an SSP archive or folder, and the SSD file it came from."""
+    folder = _unpacked(path)
+    ssd_file = folder / SSD_NAME
+    try:
+        root = ET.parse(ssd_file).getroot()
+    except ET.ParseError as exc:
+        raise ScenarioError(path, SSD_NAME, f"not valid XML: {exc}") from None
+    system = root.find(_q(SSD, "System"))
+    if system is None:
+        raise ScenarioError(path, "SystemStructureDescription", "no System element")
+    doc: dict = {"instances": {}, "connections": []}
+    for comp in system.iterfind(f"{_q(SSD, 'Elements')}/{_q(SSD, 'Component')}"):
+        name, source = comp.get("name"), comp.get("source")
+        params = {}
+        for p in comp.iterfind(f".//{_q(SSV, 'Parameter')}"):
+            try:
+                params[p.get("name")] = _parameter(p)
+            except ValueError as exc:
+                raise ScenarioError(path, f"Component[@name='{name}']", str(exc)) from None
+        doc["instances"][name] = {"fmu": str((folder / source).resolve()), "parameters": params}
+    for c in system.iterfind(f"{_q(SSD, 'Connections')}/{_q(SSD, 'Connection')}"):
+        doc["connections"].append([f"{c.get('startElement')}.{c.get('startConnector')}",
+                                   f"{c.get('endElement')}.{c.get('endConnector')}"])
+    carried = root.find(f"{_q(SSD, 'Annotations')}/{_q(SSC, 'Annotation')}[@type='{ANNOTATION}']/{_q(_TC, 'Scenario')}")
+    if carried is not None:
+        doc.update(json.loads(carried.text))
+    else:
+        ex = root.find(_q(SSD, "DefaultExperiment"))
+        if ex is None or ex.get("stopTime") is None:
+            raise ScenarioError(path, "DefaultExperiment", "no stop time: the SSD must give DefaultExperiment/@stopTime")
+        if step is None:
+            raise ScenarioError(path, "DefaultExperiment", "SSP has no communication step: give --step")
+        doc["experiment"] = {"start": float(ex.get("startTime", 0.0)), "stop": float(ex.get("stopTime")),
+                             "step": step}
+    return ssd_file, doc
+
+
+def load(path: Path, resolve_model: Callable[[str], Path | None], step: float | None = None) -> System:
+    """Read an SSP archive or folder as a system (``step`` (s) where the SSD has none)."""
+    ssd_file, doc = document(Path(path), step)
+    return from_document(ssd_file, doc, resolve_model)
