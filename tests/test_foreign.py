@@ -94,7 +94,8 @@ def _assert_same(diff: np.ndarray, peak: np.ndarray) -> None:
     assert (diff[TORQUES] < TOLERANCE * peak[TORQUES]).all(), diff
 
 
-def test_exported_ssp_is_schema_valid_and_reloads_to_the_same_run(probed, tmp_path):
+def test_exported_ssp_is_schema_valid_and_reloads_to_the_same_run(probed, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # where the Recorder writes
     with zipfile.ZipFile(probed["ssp"]) as z:
         names = set(z.namelist())
         ssd = z.read(ssp.SSD_NAME)
