@@ -127,7 +127,7 @@ def test_failure_names_instance_call_and_time_and_keeps_results(tmp_path, fmus):
 def test_short_run_converges_to_the_monolithic_reference(fmus):
     # The co-simulation holds each torque over a communication step h; the reference
     # samples the same laws every 0.125 ms. The difference is the zero-order-hold
-    # error, first order in h: measured 2.6e-3 rad at 2 ms and 0.94e-3 rad at 1 ms.
+    # error, first order in h: measured 2.9e-3 rad at 2 ms and 0.94e-3 rad at 1 ms.
     T = 1.0
     ref = reference.simulate(T, 1.25e-4)
     errors = []
