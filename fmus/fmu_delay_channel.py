@@ -1,55 +1,97 @@
-"""FMU ``DelayChannel``: ``y(t) = u(t - d(t))`` over a time-varying network delay."""
+"""FMU ``DelayChannel``: a network between the two sides, continuous or by packets."""
+from math import inf
+
 from teleopmodels.delay import DELAY_SUM_OF_SINES, DelayModel, SampleHistory
 from teleopmodels.fmi import FmuFace
+from teleopmodels.network import NS, DelayEstimator, Jitter, Loss, PacketLink, load_trace, to_ns
 
 WIDTH = 6
+MODE_CONTINUOUS, MODE_PACKET = 0, 1
+DELAY_TRACE = 2
 _DEFAULT = DelayModel()
 
 
 class DelayChannel(FmuFace):
-    """Delays a 6-vector (q, q', q'' of a 2-DOF arm) by the delay model's d(t).
+    """Delays a 6-vector (q, q', q'' of a 2-DOF arm).
 
-    The input is sampled at every communication point (at the start of each step)
-    and the output interpolated linearly between samples; before ``t - d(t)``
-    reaches the first sample the output is ``y0``. No direct feedthrough: a delay
-    shorter than the communication step outputs the newest sample.
+    ``mode = 0`` (continuous, the paper's): ``y(t) = u(t - d(t))``. The input is
+    sampled at every communication point and the output interpolated linearly between
+    samples; before ``t - d(t)`` reaches the first sample the output is ``y0``;
+    ``delay``, ``delay_rate``, ``delay_accel`` are the model's d, d', d''.
+
+    ``mode = 1`` (packets, :mod:`teleopmodels.network`): the input is sent every
+    ``send_period``; each packet gets its delay (profile or trace, plus jitter) or is
+    lost; the output is the newest packet delivered, held; ``delay`` is its age and
+    ``delay_rate``, ``delay_accel`` are estimates from the packets' timestamps. The
+    channel announces its next send or delivery as ``next_event_time``.
+
+    No direct feedthrough in either mode.
     """
 
     author = "teleop-cosim"
-    description = "Time-varying delay channel for 6 signals (constant or sum-of-sines delay)"
+    description = "Network channel for 6 signals: time-varying delay, or packets with jitter, loss and trace replay"
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
         m = _DEFAULT
-        self.parameter("delay_kind", DELAY_SUM_OF_SINES, None, "0 constant d0; 1 d0 + sum a_i sin(w_i t)")
+        self.parameter("mode", MODE_CONTINUOUS, None, "0 continuous u(t - d(t)); 1 packets")
+        self.parameter("delay_kind", DELAY_SUM_OF_SINES, None,
+                       "0 constant d0; 1 d0 + sum a_i sin(w_i t); 2 replay the trace (packet mode)")
         self.parameter("d0", m.d0, "s", "constant part of the delay")
         for i in (1, 2, 3):
             self.parameter(f"a[{i}]", m.a[i - 1], "s", f"amplitude of sine {i}")
         for i in (1, 2, 3):
             self.parameter(f"w[{i}]", m.w[i - 1], "rad/s", f"angular frequency of sine {i}")
         for i in range(1, WIDTH + 1):
-            self.parameter(f"y0[{i}]", 0.0, None, f"output {i} before the first sample arrives")
+            self.parameter(f"y0[{i}]", 0.0, None, f"output {i} before the first sample or packet arrives")
+        self.parameter("send_period", 0.001, "s", "packet mode: time between two packets")
+        self.parameter("seed", 1, None, "packet mode: seed of the jitter and loss random stream")
+        self.parameter("jitter_kind", 0, None, "0 none; 1 uniform; 2 normal truncated at 0; 3 gamma; 4 Pareto (Lomax)")
+        self.parameter("jitter_mean", 0.0, "s", "mean of the normal jitter")
+        self.parameter("jitter_scale", 0.0, "s", "uniform width, normal std, gamma or Pareto scale")
+        self.parameter("jitter_shape", 1.0, None, "gamma or Pareto shape")
+        self.parameter("loss_kind", 0, None, "0 none; 1 Bernoulli; 2 Gilbert-Elliott")
+        self.parameter("loss_rate", 0.0, None, "Bernoulli loss probability")
+        self.parameter("ge_p", 0.0, None, "Gilbert-Elliott: probability good -> bad, per packet")
+        self.parameter("ge_r", 1.0, None, "Gilbert-Elliott: probability bad -> good, per packet")
+        self.parameter("ge_loss_good", 0.0, None, "Gilbert-Elliott: loss probability in the good state")
+        self.parameter("ge_loss_bad", 1.0, None, "Gilbert-Elliott: loss probability in the bad state")
+        self.parameter("trace", "", None, "trace CSV (send_time,delay): a bundled trace name or a path")
+        self.parameter("rate_filter", 0.01, "s", "packet mode: time constant of the d' and d'' estimates")
         for i in range(1, WIDTH + 1):
             self.input(f"u[{i}]", 0.0, None, f"sent signal {i}")
         for i in range(1, WIDTH + 1):
-            self.output(f"y[{i}]", None, f"received signal {i}, u[{i}](t - delay)")
-        self.output("delay", "s", "d(t): age of the sample being output")
-        self.output("delay_rate", None, "d'(t)")
-        self.output("delay_accel", "1/s", "d''(t)")
-        self.output("next_event_time", "s", "next time event of the channel (inf: none)", discrete=True)
-        self.next_event_time = float("inf")
+            self.output(f"y[{i}]", None, f"received signal {i}")
+        self.output("delay", "s", "age of the sample or packet being output")
+        self.output("delay_rate", None, "d' (packet mode: estimated from the packets)")
+        self.output("delay_accel", "1/s", "d'' (packet mode: estimated from the packets)")
+        self.output("next_event_time", "s", "next send or delivery (inf: none)", discrete=True)
+        for name, what in (("sent", "sent"), ("delivered", "delivered and output"), ("lost", "lost"),
+                           ("stale", "dropped on arrival: older than the packet held")):
+            self.output(f"packets_{name}", None, f"packets {what} so far (packet mode)", discrete=True)
+        self.next_event_time = inf
         self._model = m
         self._history = SampleHistory()
+        self._link = None
         self._read_u = self.vector_reader("u", WIDTH)
         self._write_y = self.vector_writer("y", WIDTH)
 
     def initialize(self) -> None:
-        self._model = DelayModel(self.delay_kind, self.d0, tuple(self.vector("a", 3)), tuple(self.vector("w", 3)))
+        kind = self.delay_kind
+        self._model = DelayModel(min(kind, DELAY_SUM_OF_SINES), self.d0, tuple(self.vector("a", 3)),
+                                 tuple(self.vector("w", 3)))
+        if self.mode == MODE_PACKET:
+            self._start_packets(kind)
+            return
+        if self.mode != MODE_CONTINUOUS or kind == DELAY_TRACE:
+            raise ValueError(f"mode {self.mode} with delay_kind {kind}: a trace needs mode = 1; modes are 0 or 1")
         self._horizon = self._model.upper_bound()
         self._history = SampleHistory()
         self._trim_at = 4096
         self._sample(self.start_time)
         self._publish(self.start_time)
+
+    # continuous mode
 
     def _sample(self, t: float) -> None:
         history = self._history
@@ -64,7 +106,50 @@ class DelayChannel(FmuFace):
         self._write_y(self.vector("y0", WIDTH) if y is None else y)
         self.delay, self.delay_rate, self.delay_accel = d, dd, ddd
 
+    # packet mode
+
+    def _start_packets(self, kind: int) -> None:
+        if self.send_period <= 0.0:
+            raise ValueError(f"send_period must be positive, got {self.send_period}")
+        trace = load_trace(self.trace) if kind == DELAY_TRACE else None
+        self._link = PacketLink(self._model, Jitter(self.jitter_kind, self.jitter_mean, self.jitter_scale,
+                                                    self.jitter_shape),
+                                Loss(self.loss_kind, self.loss_rate, self.ge_p, self.ge_r, self.ge_loss_good,
+                                     self.ge_loss_bad), trace, self.seed, DelayEstimator(self.rate_filter))
+        self._period_ns = to_ns(self.send_period)
+        self._next_send_ns = to_ns(self.start_time)
+        self._write_y(self.vector("y0", WIDTH))
+        self._publish_packets(self._next_send_ns)
+
+    def _publish_packets(self, now_ns: int) -> None:
+        link = self._link
+        if link.held_value is not None:
+            self._write_y(link.held_value)
+            self.delay = (now_ns - link.held_send_ns) / NS
+        else:
+            self.delay = 0.0
+        self.delay_rate, self.delay_accel = link.estimator.rate, link.estimator.accel
+        self.packets_sent, self.packets_delivered = float(link.sent), float(link.delivered)
+        self.packets_lost, self.packets_stale = float(link.lost), float(link.stale)
+        # a send due now happens at the start of the next step: the next event is later
+        next_send = self._next_send_ns if self._next_send_ns > now_ns else self._next_send_ns + self._period_ns
+        self.next_event_time = min(next_send, link.next_delivery_ns()) / NS
+
+    def _step_packets(self, t: float, h: float) -> None:
+        end_ns = to_ns(t + h)
+        link, value = self._link, self._read_u()
+        # the sends due in [t, t + h), with the input as held over the step (a host
+        # that steps to every next_event_time makes that the value at each send)
+        while self._next_send_ns < end_ns:
+            link.send(self._next_send_ns, value)
+            self._next_send_ns += self._period_ns
+        link.deliver_until(end_ns)
+        self._publish_packets(end_ns)
+
     def do_step(self, current_time: float, step_size: float) -> bool:
+        if self._link is not None:
+            self._step_packets(current_time, step_size)
+            return True
         self._sample(current_time)
         self._publish(current_time + step_size)
         return True

@@ -55,7 +55,8 @@ def source_hash(model: str) -> str:
         files.append(source.with_name("modelDescription.xml"))
         tools = ("fmpy",)  # the FMI headers
     else:
-        files += sorted((SOURCES / "teleopmodels").glob("*.py"))
+        files += sorted(f for f in (SOURCES / "teleopmodels").rglob("*")
+                        if f.is_file() and "__pycache__" not in f.parts)
         tools = ("pythonfmu",)
     for f in files:
         h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")

@@ -12,6 +12,7 @@ from rich.table import Table
 
 from . import build, comparison, container, ssp
 from .build import BuildError
+from .observers import write_atomically
 from .run import RESULTS, load_system, run_scenario, simulate
 from .scenario import ScenarioError
 from .slave import SlaveError
@@ -47,6 +48,11 @@ def _parser() -> argparse.ArgumentParser:
     ctr = sub.add_parser("export-container", help="pack a scenario's system into one FMU with fmucontainer")
     _experiment_args(ctr)
     ctr.add_argument("out", type=Path, help="the container .fmu to write")
+    tr = sub.add_parser("make-trace", help="write the synthetic delay trace (teleopmodels.network.synthetic_trace)")
+    tr.add_argument("out", type=Path, help="CSV to write (send_time,delay)")
+    tr.add_argument("--seed", type=int, default=2026, help="random seed (default 2026, the bundled trace's)")
+    tr.add_argument("--duration", type=float, default=30.0, help="length (s, default 30)")
+    tr.add_argument("--period", type=float, default=0.001, help="time between packets (s, default 0.001)")
     b = sub.add_parser("build", help="build the project's FMUs into build/fmus/ (only stale ones unless --force)")
     b.add_argument("models", nargs="*", choices=[[]] + list(build.MODELS), help="models to build (default all)")
     b.add_argument("--force", action="store_true", help="rebuild even if up to date")
@@ -129,6 +135,10 @@ def main(argv: list[str] | None = None) -> int:
         elif args.command == "export-container":
             system = load_system(args.scenario, args.stop, args.step, args.coupling)
             console.print(f"container written to {container.build(system, args.out)}")
+        elif args.command == "make-trace":
+            from teleopmodels.network import synthetic_trace
+            write_atomically(args.out, synthetic_trace(args.seed, args.duration, args.period))
+            console.print(f"trace written to {args.out}")
         elif args.command == "compare":
             console.print(f"results written to {_compare(args, console)}")
         elif args.command == "bench":

@@ -30,8 +30,17 @@ def to_ticks(seconds: float, what: str) -> int:
     return ticks
 
 
+#: An announced instant this close to a tick (in ticks) is that tick: a double holds
+#: a whole number of nanoseconds only to within its rounding (0.207405307 s is stored
+#: a hair above or below), and a delivery announced at ``n / 1e9`` must land on tick n.
+_SAME_TICK = Fraction(1, 1000)
+
+
 def ticks_at_or_after(seconds: float) -> int | None:
-    """The first tick at or after an instant an FMU announced; ``None`` if not finite."""
+    """The first tick at or after an instant an FMU announced (the nearest tick when
+    the instant is within a thousandth of a tick of it); ``None`` if not finite."""
     if not isfinite(seconds):
         return None
-    return ceil(Fraction(seconds) * TICKS_PER_SECOND)
+    exact = Fraction(seconds) * TICKS_PER_SECOND
+    nearest = round(exact)
+    return nearest if abs(exact - nearest) <= _SAME_TICK else ceil(exact)

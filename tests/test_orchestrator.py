@@ -108,7 +108,7 @@ def test_runs_are_bit_for_bit_repeatable(tmp_path, fmus):
     a, b = (tmp_path / "a" / "timeseries.csv").read_bytes(), (tmp_path / "b" / "timeseries.csv").read_bytes()
     assert len(a) > 10_000 and a == b
     header = a.split(b"\n", 1)[0].decode().split(",")
-    assert header[0] == "time" and "master_ctrl.tau[1]" in header and len(header) == 1 + 53
+    assert header[0] == "time" and "master_ctrl.tau[1]" in header and len(header) == 1 + 61  # every Real output
 
 
 def test_failure_names_instance_call_and_time_and_keeps_results(tmp_path, fmus):
@@ -140,3 +140,12 @@ def test_short_run_converges_to_the_monolithic_reference(fmus):
         errors.append(np.abs(q - r).max())
     assert errors[1] < 1.5e-3  # rad, at the paper's 1 ms
     assert errors[1] < 0.6 * errors[0]  # shrinks with the step (first order: 0.5)
+
+
+def test_an_instant_announced_as_whole_nanoseconds_lands_on_that_tick():
+    # n / 1e9 as a double is a hair above or below n ns; the step must end on tick n
+    from orchestrator.timebase import ticks_at_or_after
+    rng = np.random.default_rng(4)
+    for n in rng.integers(0, 60 * 10**9, 20000):
+        assert ticks_at_or_after(int(n) / 1e9) == n
+    assert ticks_at_or_after(0.0010000004) == 1_000_001  # between ticks: the next one

@@ -1,0 +1,286 @@
+"""A packet network between the two sides: sending, per-packet delay and loss,
+delivery, and what the receiver can estimate from the packets' timestamps.
+
+Time is kept in integer nanoseconds (``*_ns``), as the master algorithm keeps it,
+so that a packet sent at ``s`` with delay ``d`` is delivered at exactly ``s + d``.
+
+Per packet, in send order (so the random stream depends on the seed and the
+packet's index alone, never on how the host steps):
+
+1. its **base delay**: for a delay *profile* (constant, or the paper's sum of sines)
+   the delay ``d(s)`` is read as the paper reads it, a function of the *receive* time:
+   the packet sent at ``s`` arrives at the ``tau`` with ``tau - d(tau) = s``, so a
+   receiver sees ``y(tau) = u(tau - d(tau))`` exactly at arrival instants; a replayed
+   *trace* gives the delay (or loss) of the last trace row sent at or before ``s``;
+2. plus a random **jitter** ``J >= 0``: uniform on ``[0, scale]``; normal with ``mean``
+   and standard deviation ``scale``, truncated at zero (redrawn until ``J >= 0``);
+   ``shift + Gamma(shape, scale)`` read as ``Gamma(shape, scale)`` (the shift is the
+   base delay); Lomax (Pareto II) ``scale (U^(-1/shape) - 1)``;
+3. **loss**: none; Bernoulli with ``loss_rate``; or Gilbert-Elliott, a two-state
+   Markov chain (good to bad with probability ``p``, bad to good with ``r``, per
+   packet) that loses a packet with probability ``loss_good`` or ``loss_bad`` in
+   its state: losses come in bursts.
+
+The receiver holds the newest packet delivered (newest by send time): a packet that
+arrives after a newer one is dropped as stale and counted. From each accepted
+packet it knows its send timestamp ``s_k`` and its arrival time ``tau_k``, so the
+delay ``d_k = tau_k - s_k``; :class:`DelayEstimator` turns those into ``d'`` and
+``d''`` estimates (filtered differences), never using the model's own d(t).
+"""
+from __future__ import annotations
+
+import heapq
+import random
+from bisect import bisect_right
+from dataclasses import dataclass, field
+from math import exp, inf
+from pathlib import Path
+from typing import List, Optional, Sequence, Tuple
+
+from .delay import DELAY_CONSTANT, DelayModel
+
+NS = 1_000_000_000
+
+JITTER_NONE, JITTER_UNIFORM, JITTER_NORMAL, JITTER_GAMMA, JITTER_PARETO = range(5)
+LOSS_NONE, LOSS_BERNOULLI, LOSS_GILBERT_ELLIOTT = range(3)
+
+
+def to_ns(t: float) -> int:
+    """Seconds to the nearest integer nanosecond."""
+    return round(t * NS)
+
+
+@dataclass(frozen=True)
+class Jitter:
+    """Random extra delay per packet (s); see the module doc for each kind."""
+
+    kind: int = JITTER_NONE
+    mean: float = 0.0
+    scale: float = 0.0
+    shape: float = 1.0
+
+    def draw(self, rng: random.Random) -> float:
+        kind = self.kind
+        if kind == JITTER_NONE:
+            return 0.0
+        if kind == JITTER_UNIFORM:
+            return rng.uniform(0.0, self.scale)
+        if kind == JITTER_NORMAL:
+            if self.scale <= 0.0:
+                return max(self.mean, 0.0)
+            while True:
+                j = rng.gauss(self.mean, self.scale)
+                if j >= 0.0:
+                    return j
+        if kind == JITTER_GAMMA:
+            return rng.gammavariate(self.shape, self.scale)
+        if kind == JITTER_PARETO:
+            return self.scale * ((1.0 - rng.random()) ** (-1.0 / self.shape) - 1.0)
+        raise ValueError(f"unknown jitter kind {kind}")
+
+
+@dataclass
+class Loss:
+    """Packet loss: none, Bernoulli, or Gilbert-Elliott (with its state)."""
+
+    kind: int = LOSS_NONE
+    rate: float = 0.0
+    p: float = 0.0
+    r: float = 1.0
+    loss_good: float = 0.0
+    loss_bad: float = 1.0
+    bad: bool = False
+
+    def lost(self, rng: random.Random) -> bool:
+        """Whether the next packet is lost (one or two draws, always the same number
+        for a kind, so the stream stays aligned)."""
+        if self.kind == LOSS_NONE:
+            return False
+        if self.kind == LOSS_BERNOULLI:
+            return rng.random() < self.rate
+        if self.kind == LOSS_GILBERT_ELLIOTT:
+            u_state, u_loss = rng.random(), rng.random()
+            self.bad = (u_state >= self.r) if self.bad else (u_state < self.p)
+            return u_loss < (self.loss_bad if self.bad else self.loss_good)
+        raise ValueError(f"unknown loss kind {self.kind}")
+
+    def stationary_loss_rate(self) -> float:
+        """The long-run fraction of packets lost."""
+        if self.kind == LOSS_BERNOULLI:
+            return self.rate
+        if self.kind == LOSS_GILBERT_ELLIOTT:
+            pi_bad = self.p / (self.p + self.r)
+            return pi_bad * self.loss_bad + (1.0 - pi_bad) * self.loss_good
+        return 0.0
+
+
+@dataclass(frozen=True)
+class Trace:
+    """A replayed delay trace: rows of send time (s) and delay (s, ``None``: lost),
+    in increasing send time."""
+
+    send_ns: Tuple[int, ...]
+    delay_ns: Tuple[Optional[int], ...]
+
+    @classmethod
+    def parse(cls, text: str, name: str = "trace") -> "Trace":
+        """CSV with a header line and rows ``send_time,delay``; an empty delay or
+        ``lost`` marks a lost packet."""
+        send, delay = [], []
+        for n, line in enumerate(text.splitlines()[1:], start=2):
+            line = line.strip()
+            if not line or line.startswith("#"):
+                continue
+            fields = [f.strip() for f in line.split(",")]
+            try:
+                s = to_ns(float(fields[0]))
+                d = None if len(fields) < 2 or fields[1] in ("", "lost") else to_ns(float(fields[1]))
+            except ValueError:
+                raise ValueError(f"{name}, line {n}: expected 'send_time,delay', got '{line}'") from None
+            if d is not None and d < 0:
+                raise ValueError(f"{name}, line {n}: negative delay")
+            if send and s <= send[-1]:
+                raise ValueError(f"{name}, line {n}: send times must increase")
+            send.append(s)
+            delay.append(d)
+        if not send:
+            raise ValueError(f"{name}: no rows")
+        return cls(tuple(send), tuple(delay))
+
+    def at(self, send_ns: int) -> Optional[int]:
+        """Delay (ns) of a packet sent at ``send_ns``: the last row at or before it
+        (the first row before the trace starts); ``None`` if lost."""
+        i = max(bisect_right(self.send_ns, send_ns) - 1, 0)
+        return self.delay_ns[i]
+
+
+#: Traces bundled with the models (and so inside every FMU): ``traces/<name>``.
+TRACES = Path(__file__).resolve().parent / "traces"
+
+
+def load_trace(name: str) -> Trace:
+    """The trace ``name``: a bundled trace (``teleopmodels/traces/``), else a path."""
+    if not name:
+        raise ValueError("delay_kind 2 replays a trace: set the parameter 'trace'")
+    for path in (TRACES / name, Path(name)):
+        if path.is_file():
+            return Trace.parse(path.read_text(), str(path))
+    bundled = ", ".join(sorted(p.name for p in TRACES.glob("*.csv")))
+    raise ValueError(f"trace '{name}' is neither a bundled trace ({bundled}) nor a file")
+
+
+def arrival_for_profile(model: DelayModel, send: float) -> float:
+    """The arrival time ``tau`` (s) with ``tau - d(tau) = send`` (Newton; the profile's
+    ``|d'| < 1`` makes it unique)."""
+    if model.kind == DELAY_CONSTANT:
+        return send + model.d0
+    tau = send + model.derivatives(send)[0]
+    for _ in range(50):
+        d, dd, _ = model.derivatives(tau)
+        step = (tau - d - send) / (1.0 - dd)
+        tau -= step
+        if abs(step) < 1e-13:
+            break
+    return tau
+
+
+@dataclass
+class DelayEstimator:
+    """``d'`` and ``d''`` from the accepted packets' delays ``d_k = tau_k - s_k``:
+    the difference quotient over arrival times, low-pass filtered with time constant
+    ``filter_time`` (s), and the same again on the filtered ``d'`` for ``d''``."""
+
+    filter_time: float = 0.01
+    rate: float = 0.0
+    accel: float = 0.0
+    last: Optional[Tuple[int, int]] = None  # (tau_ns, d_ns) of the previous packet
+
+    def update(self, tau_ns: int, d_ns: int) -> None:
+        if self.last is not None and tau_ns > self.last[0]:
+            dt = (tau_ns - self.last[0]) / NS
+            a = 1.0 - exp(-dt / self.filter_time)
+            slope = (d_ns - self.last[1]) / NS / dt
+            new_rate = self.rate + a * (slope - self.rate)
+            self.accel += a * ((new_rate - self.rate) / dt - self.accel)
+            self.rate = new_rate
+        if self.last is None or tau_ns > self.last[0]:
+            self.last = (tau_ns, d_ns)
+
+
+@dataclass
+class PacketLink:
+    """One direction of the network: packets in flight, the one held, the counters."""
+
+    profile: DelayModel
+    jitter: Jitter
+    loss: Loss
+    trace: Optional[Trace]
+    seed: int
+    estimator: DelayEstimator
+    rng: random.Random = field(init=False)
+    in_flight: List[Tuple[int, int, Tuple[float, ...]]] = field(default_factory=list)  # (deliver, send, value)
+    held_send_ns: int = -1
+    held_value: Optional[Tuple[float, ...]] = None
+    sent: int = 0
+    delivered: int = 0
+    lost: int = 0
+    stale: int = 0
+
+    def __post_init__(self) -> None:
+        self.rng = random.Random(self.seed)
+
+    def delay_ns(self, send_ns: int) -> Optional[int]:
+        """The delay of the next packet (drawing its randomness), ``None`` if lost."""
+        lost = self.loss.lost(self.rng)
+        jitter = self.jitter.draw(self.rng)
+        if self.trace is not None:
+            base = self.trace.at(send_ns)
+            if base is None:
+                return None
+        else:
+            base = to_ns(arrival_for_profile(self.profile, send_ns / NS)) - send_ns
+        return None if lost else base + to_ns(jitter)
+
+    def send(self, send_ns: int, value: Sequence[float]) -> None:
+        self.sent += 1
+        d = self.delay_ns(send_ns)
+        if d is None:
+            self.lost += 1
+            return
+        heapq.heappush(self.in_flight, (send_ns + d, send_ns, tuple(value)))
+
+    def next_delivery_ns(self) -> float:
+        return self.in_flight[0][0] if self.in_flight else inf
+
+    def deliver_until(self, t_ns: int) -> None:
+        """Deliver every packet due at or before ``t_ns``, in arrival order."""
+        flight = self.in_flight
+        while flight and flight[0][0] <= t_ns:
+            tau, send_ns, value = heapq.heappop(flight)
+            if send_ns <= self.held_send_ns:
+                self.stale += 1
+                continue
+            self.delivered += 1
+            self.held_send_ns, self.held_value = send_ns, value
+            self.estimator.update(tau, tau - send_ns)
+
+
+def synthetic_trace(seed: int = 2026, duration: float = 30.0, period: float = 0.001) -> str:
+    """The CSV of a synthetic wide-area path, one packet every ``period`` for
+    ``duration`` s: a base delay of 0.15 s that wanders as an Ornstein-Uhlenbeck
+    process (standard deviation 20 ms, time constant 2 s, kept above 0.05 s), plus
+    gamma jitter (shape 2, scale 2 ms), and Gilbert-Elliott loss (good to bad 0.002,
+    bad to good 0.25 per packet, 60 % lost in the bad state: bursts of about 4
+    packets, 0.5 % lost overall). Delays are written to the microsecond."""
+    rng = random.Random(seed)
+    loss = Loss(LOSS_GILBERT_ELLIOTT, p=0.002, r=0.25, loss_good=0.0, loss_bad=0.6)
+    jitter = Jitter(JITTER_GAMMA, scale=0.002, shape=2.0)
+    a = exp(-period / 2.0)
+    wander, sigma = 0.0, 0.02
+    lines = ["send_time,delay"]
+    for k in range(round(duration / period)):
+        wander = a * wander + sigma * (1.0 - a * a) ** 0.5 * rng.gauss(0.0, 1.0)
+        lost, j = loss.lost(rng), jitter.draw(rng)
+        delay = max(0.15 + wander, 0.05) + j
+        lines.append(f"{k * period:.6f},{'lost' if lost else f'{delay:.6f}'}")
+    return "\n".join(lines) + "\n"
