@@ -4,7 +4,6 @@ d'' estimates, trace replay, and agreement with the continuous mode."""
 from __future__ import annotations
 
 import json
-import random
 from math import sqrt
 
 import numpy as np
@@ -13,7 +12,7 @@ import pytest
 from conftest import SCENARIOS, Single
 from orchestrator.run import load_system, simulate
 from teleopmodels.delay import DelayModel
-from teleopmodels.network import (JITTER_GAMMA, JITTER_NONE, LOSS_BERNOULLI, LOSS_GILBERT_ELLIOTT, NS, TRACES,
+from teleopmodels.network import (JITTER_GAMMA, LOSS_BERNOULLI, LOSS_GILBERT_ELLIOTT, NS, TRACES,
                                   DelayEstimator, Jitter, Loss, PacketLink, synthetic_trace)
 
 PACKET = {"mode": 1, "send_period": 0.001}
@@ -141,7 +140,6 @@ def test_every_delivery_is_a_communication_point_of_a_run(fmus, tmp_path):
         link = PacketLink(DelayModel(int(p["delay_kind"]), p["d0"]),
                           Jitter(int(p["jitter_kind"]), 0.0, p["jitter_scale"], p["jitter_shape"]),
                           Loss(int(p["loss_kind"]), p["loss_rate"]), None, int(p["seed"]), DelayEstimator())
-        due = []
         for k in range(600):
             link.send(k * MS, (0.0,))
         due = sorted(t for t, _, _ in link.in_flight if t <= 600 * MS)
