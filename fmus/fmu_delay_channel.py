@@ -57,7 +57,7 @@ class DelayChannel(FmuFace):
         self.parameter("ge_loss_good", 0.0, None, "Gilbert-Elliott: loss probability in the good state")
         self.parameter("ge_loss_bad", 1.0, None, "Gilbert-Elliott: loss probability in the bad state")
         self.parameter("trace", "", None, "trace CSV (send_time,delay): a bundled trace name or a path")
-        self.parameter("rate_filter", 0.01, "s", "packet mode: time constant of the d' and d'' estimates")
+        self.parameter("rate_filter", 0.1, "s", "packet mode: time constant of the d' and d'' estimates")
         for i in range(1, WIDTH + 1):
             self.input(f"u[{i}]", 0.0, None, f"sent signal {i}")
         for i in range(1, WIDTH + 1):

@@ -3,7 +3,8 @@
 A study file (checked against ``study.schema.json``) names a base scenario and its
 variants. A variant changes instances of the base: an entry with ``fmu`` replaces
 the instance (so a controller FMU swaps for another with the same interface), an
-entry without it updates the instance's parameters. Every variant is validated as
+entry without it updates the instance's parameters; its ``experiment`` entries
+replace the base's. Every variant is validated as
 a scenario before anything runs; an error names the study file and the JSON path
 of the variant at fault.
 
@@ -75,6 +76,7 @@ def _apply(study_file: Path, base_doc: dict, name: str, spec: dict) -> dict:
             doc["instances"][inst] = new
         else:
             doc["instances"][inst].setdefault("parameters", {}).update(change.get("parameters", {}))
+    doc["experiment"].update(spec.get("experiment", {}))
     return doc
 
 

@@ -129,3 +129,10 @@ def test_pd1_with_gains_that_satisfy_its_condition_keeps_errors_bounded(fmus):
     assert np.isfinite(e).all()
     assert e.max() < 2 * e0
     assert e[t >= 3.5].max() < e0  # and it is on its way down
+
+
+def test_a_variant_can_replace_experiment_entries(fmus):
+    study = load_study(SCENARIOS / "packet_vs_continuous.json")
+    plain, packets = (variant_system(study, study.variants[n]) for n in ("continuous", "packets"))
+    assert plain.experiment.min_step == 1000 and packets.experiment.min_step == 1  # ticks: 1 us, 1 ns
+    assert packets.experiment.stop == plain.experiment.stop

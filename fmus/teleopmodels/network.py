@@ -25,7 +25,7 @@ The receiver holds the newest packet delivered (newest by send time): a packet t
 arrives after a newer one is dropped as stale and counted. From each accepted
 packet it knows its send timestamp ``s_k`` and its arrival time ``tau_k``, so the
 delay ``d_k = tau_k - s_k``; :class:`DelayEstimator` turns those into ``d'`` and
-``d''`` estimates (filtered differences), never using the model's own d(t).
+``d''`` estimates (filtered differentiators), never using the model's own d(t).
 """
 from __future__ import annotations
 
@@ -33,7 +33,7 @@ import heapq
 import random
 from bisect import bisect_right
 from dataclasses import dataclass, field
-from math import exp, inf
+from math import exp, expm1, inf
 from pathlib import Path
 from typing import List, Optional, Sequence, Tuple
 
@@ -186,25 +186,38 @@ def arrival_for_profile(model: DelayModel, send: float) -> float:
 
 @dataclass
 class DelayEstimator:
-    """``d'`` and ``d''`` from the accepted packets' delays ``d_k = tau_k - s_k``:
-    the difference quotient over arrival times, low-pass filtered with time constant
-    ``filter_time`` (s), and the same again on the filtered ``d'`` for ``d''``."""
+    """``d'`` and ``d''`` from the accepted packets' delays ``d_k = tau_k - s_k``, by a
+    cascade of two filtered differentiators ``s / (T s + 1)``, ``T = filter_time`` (s):
 
-    filter_time: float = 0.01
+    * ``d_f`` follows ``d_k`` through a first-order low-pass in arrival time, and
+      ``d'`` is the slope of ``d_f`` over the last interval,
+      ``(d_f,k - d_f,k-1) / dtau = g(dtau) (d_k - d_f,k-1)`` with
+      ``g = (1 - exp(-dtau / T)) / dtau``, exact for a ramp;
+    * ``r_f`` follows that ``d'`` the same way, and ``d''`` is its slope.
+
+    ``g`` tends to ``1 / T`` as ``dtau -> 0``: nothing is divided by the time between
+    two arrivals, which jitter makes as small as it likes. The price is a lag of
+    about ``T`` and a noise gain of ``1 / T`` on the jitter."""
+
+    filter_time: float = 0.1
     rate: float = 0.0
     accel: float = 0.0
-    last: Optional[Tuple[int, int]] = None  # (tau_ns, d_ns) of the previous packet
+    d_f: Optional[float] = None
+    r_f: float = 0.0
+    last_ns: int = 0
 
     def update(self, tau_ns: int, d_ns: int) -> None:
-        if self.last is not None and tau_ns > self.last[0]:
-            dt = (tau_ns - self.last[0]) / NS
-            a = 1.0 - exp(-dt / self.filter_time)
-            slope = (d_ns - self.last[1]) / NS / dt
-            new_rate = self.rate + a * (slope - self.rate)
-            self.accel += a * ((new_rate - self.rate) / dt - self.accel)
-            self.rate = new_rate
-        if self.last is None or tau_ns > self.last[0]:
-            self.last = (tau_ns, d_ns)
+        d, T = d_ns / NS, self.filter_time
+        if self.d_f is None:  # the first packet: nothing to differentiate yet
+            self.d_f, self.last_ns = d, tau_ns
+            return
+        dt = (tau_ns - self.last_ns) / NS
+        self.last_ns = tau_ns
+        g = -expm1(-dt / T) / dt if dt > 0.0 else 1.0 / T
+        self.rate = g * (d - self.d_f)
+        self.d_f += self.rate * dt
+        self.accel = g * (self.rate - self.r_f)
+        self.r_f += self.accel * dt
 
 
 @dataclass
