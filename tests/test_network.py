@@ -4,6 +4,7 @@ d'' estimates, trace replay, and agreement with the continuous mode."""
 from __future__ import annotations
 
 import json
+import random
 from math import sqrt
 
 import numpy as np
@@ -180,3 +181,24 @@ def test_the_bundled_trace_is_what_the_generator_makes_and_replays_exactly(fmus)
     assert arrived[0][0] <= round(first * NS)  # packet 0 (or an earlier-arriving newer one)
     lost_rows = sum(1 for line in bundled.splitlines()[1:301] if line.endswith("lost"))
     assert rows[-1][6] == lost_rows  # the trace's losses in its first 300 packets
+
+
+@pytest.mark.parametrize("kind,mean,scale,shape,expected", [
+    (1, 0.0, 0.004, 1.0, 0.002),                                      # uniform on [0, scale]: scale / 2
+    (2, 0.001, 0.002, 1.0, None),                                     # normal truncated at 0: see below
+    (JITTER_GAMMA, 0.0, 0.002, 2.0, 0.004),                           # gamma: shape * scale
+    (4, 0.0, 0.002, 3.0, 0.001),                                      # Lomax: scale / (shape - 1)
+])
+def test_jitter_distributions_have_their_means(kind, mean, scale, shape, expected):
+    from math import erf, exp, pi
+    n = 40000
+    rng = random.Random(9)
+    jitter = Jitter(kind, mean, scale, shape)
+    draws = np.array([jitter.draw(rng) for _ in range(n)])
+    assert draws.min() >= 0.0
+    if expected is None:  # E[X | X >= 0] for X ~ N(mu, s): mu + s phi(a) / (1 - Phi(a)), a = -mu / s
+        a = -mean / scale
+        phi, tail = exp(-a * a / 2) / sqrt(2 * pi), 0.5 * (1 - erf(a / sqrt(2)))
+        expected = mean + scale * phi / tail
+    sem = draws.std() / sqrt(n)
+    assert abs(draws.mean() - expected) < 5 * sem
