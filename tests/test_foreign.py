@@ -210,3 +210,16 @@ def test_the_c_arm_swaps_in_by_changing_one_line(fmus, tmp_path):
     cols = [c for c in runs[0].columns if "next_event_time" not in c]
     diff = max(float(np.abs(a[:, runs[0].columns.index(c)] - b[:, runs[1].columns.index(c)]).max()) for c in cols)
     assert diff < TOLERANCE, diff
+
+
+def test_the_export_commands_write_what_run_reads(tmp_path, fmus, monkeypatch):
+    from orchestrator.cli import main
+    from teleopmodels.network import TRACES
+    monkeypatch.chdir(tmp_path)
+    assert main(["export-ssp", str(SCENARIOS / "paper.json"), "paper.ssp"]) == 0
+    assert main(["run", "paper.ssp", "--stop", "0.02", "--quiet", "--no-figures", "--out", "from_ssp"]) == 0
+    assert main(["run", str(SCENARIOS / "paper.json"), "--stop", "0.02", "--quiet", "--no-figures", "--out", "from_json"]) == 0
+    assert (tmp_path / "from_ssp" / "timeseries.csv").read_bytes() == (tmp_path / "from_json" / "timeseries.csv").read_bytes()
+    assert main(["make-trace", "trace.csv"]) == 0
+    assert (tmp_path / "trace.csv").read_bytes() == (TRACES / "wan_30s.csv").read_bytes()
+    assert main(["run", "missing.ssp"]) == 2  # a scenario error: the file is named
