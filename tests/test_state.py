@@ -13,6 +13,10 @@ STEPS, SAVE_AT, H = 400, 250, 1e-3
 PARAMETERS = {"Operator": {"start[1]": 0.3, "end[1]": 0.35},
               "Environment": {"wall": True, "c": 0.0},
               "DelayChannel": {"d0": 0.1, "a[1]": 0.02, "a[2]": 0.02, "a[3]": 0.01}}
+#: Extra cases: (model, parameters) under a name of their own.
+CASES = {"DelayChannel-packets": ("DelayChannel", {"mode": 1, "delay_kind": 0, "d0": 0.05, "jitter_kind": 3,
+                                                   "jitter_scale": 0.003, "jitter_shape": 2.0, "loss_kind": 2,
+                                                   "ge_p": 0.05, "ge_r": 0.3, "ge_loss_bad": 0.7, "seed": 4})}
 
 
 def _inputs(single: Single) -> list[dict[str, float]]:
@@ -33,9 +37,10 @@ def _run(single: Single, inputs, start: int, stop: int) -> list[list[float]]:
     return rows
 
 
-@pytest.mark.parametrize("model", sorted(set(build.MODELS) - {"Recorder"}))
-def test_rollback_and_replay_give_the_same_bits(fmus, model):
-    c = Single(fmus[model], PARAMETERS.get(model))
+@pytest.mark.parametrize("case", sorted(set(build.MODELS) - {"Recorder"}) + sorted(CASES))
+def test_rollback_and_replay_give_the_same_bits(fmus, case):
+    model, params = CASES.get(case, (case, PARAMETERS.get(case)))
+    c = Single(fmus[model], params)
     assert c.md.coSimulation.canGetAndSetFMUstate and c.md.coSimulation.canSerializeFMUstate
     inputs = _inputs(c)
     c.set_many(inputs[0])
