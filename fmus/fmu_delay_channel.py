@@ -1,7 +1,7 @@
 """FMU ``DelayChannel``: a network between the two sides, continuous or by packets."""
 from math import inf
 
-from teleopmodels.delay import DELAY_SUM_OF_SINES, DelayModel, SampleHistory
+from teleopmodels.delay import DELAY_CONSTANT, DELAY_SUM_OF_SINES, DelayModel, SampleHistory
 from teleopmodels.fmi import FmuFace
 from teleopmodels.network import NS, DelayEstimator, Jitter, Loss, PacketLink, load_trace, to_ns
 
@@ -78,8 +78,10 @@ class DelayChannel(FmuFace):
 
     def initialize(self) -> None:
         kind = self.delay_kind
-        self._model = DelayModel(min(kind, DELAY_SUM_OF_SINES), self.d0, tuple(self.vector("a", 3)),
-                                 tuple(self.vector("w", 3)))
+        if kind not in (DELAY_CONSTANT, DELAY_SUM_OF_SINES, DELAY_TRACE):
+            raise ValueError(f"delay_kind must be 0, 1 or 2, got {kind}")
+        profile = DELAY_CONSTANT if kind == DELAY_TRACE else kind  # a trace needs no profile
+        self._model = DelayModel(profile, self.d0, tuple(self.vector("a", 3)), tuple(self.vector("w", 3)))
         if self.mode == MODE_PACKET:
             self._start_packets(kind)
             return
@@ -111,6 +113,8 @@ class DelayChannel(FmuFace):
     def _start_packets(self, kind: int) -> None:
         if self.send_period <= 0.0:
             raise ValueError(f"send_period must be positive, got {self.send_period}")
+        if self.jitter_kind not in range(5) or self.loss_kind not in range(3):
+            raise ValueError(f"jitter_kind must be 0-4 and loss_kind 0-2, got {self.jitter_kind}, {self.loss_kind}")
         trace = load_trace(self.trace) if kind == DELAY_TRACE else None
         self._link = PacketLink(self._model, Jitter(self.jitter_kind, self.jitter_mean, self.jitter_scale,
                                                     self.jitter_shape),

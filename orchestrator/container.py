@@ -25,7 +25,7 @@ from pathlib import Path
 
 from .build import BuildError
 from .scenario import System
-from .ssp import _value_text
+from .ssp import value_text
 from .timebase import to_seconds
 
 _FMUCONTAINER = "import sys; from fmu_manipulation_toolbox.cli.fmucontainer import fmucontainer; sys.exit(fmucontainer())"
@@ -42,7 +42,7 @@ def description(system: System) -> dict:
         "fmu": list(fmu.values()),
         "path": {fmu[name]: inst.fmu.name for name, inst in system.instances.items()},
         "link": [[fmu[c.source], c.output, fmu[c.destination], c.input] for c in system.connections],
-        "start": [[fmu[name], pname, _value_text(kind, value)]
+        "start": [[fmu[name], pname, value_text(kind, value)]
                   for name, inst in system.instances.items() for pname, (kind, _, value) in inst.parameters.items()],
         "output": [[fmu[name], v.name, f"{name}.{v.name}"] for name, inst in system.instances.items()
                    for v in inst.outputs() if (name, v.name) not in linked],

@@ -48,7 +48,9 @@ def _q(ns: str, tag: str) -> str:
     return f"{{{ns}}}{tag}"
 
 
-def _value_text(kind: str, value) -> str:
+def value_text(kind: str, value) -> str:
+    """A parameter value as SSP and fmucontainer write it: ``true``/``false``, the
+    shortest round-trip form of a Real, the integer or string itself."""
     if kind == "Boolean":
         return "true" if value else "false"
     return repr(float(value)) if kind == "Real" else str(value)
@@ -75,7 +77,7 @@ def system_structure(system: System) -> bytes:
             params = ET.SubElement(pset, _q(SSV, "Parameters"))
             for pname, (kind, _, value) in inst.parameters.items():
                 p = ET.SubElement(params, _q(SSV, "Parameter"), name=pname)
-                ET.SubElement(p, _q(SSV, kind), value=_value_text(kind, value))
+                ET.SubElement(p, _q(SSV, kind), value=value_text(kind, value))
     connections = ET.SubElement(sys_el, _q(SSD, "Connections"))
     for c in system.connections:
         ET.SubElement(connections, _q(SSD, "Connection"), startElement=c.source, startConnector=c.output,

@@ -40,6 +40,8 @@ class Variant:
     label: str
     #: The base scenario with the variant's changes applied.
     document: dict
+    #: The base instances the variant changes.
+    changed: frozenset[str]
 
 
 @dataclass(frozen=True)
@@ -90,7 +92,8 @@ def load_study(file: Path | str) -> Study:
     check_schema(base, base_doc, "scenario.schema.json")
     if "analysis" not in base_doc:
         raise ScenarioError(file, "$.base", f"{doc['base']} has no analysis section: a study compares metrics")
-    variants = {name: Variant(name, spec.get("label", name), _apply(file, base_doc, name, spec))
+    variants = {name: Variant(name, spec.get("label", name), _apply(file, base_doc, name, spec),
+                              frozenset(spec.get("instances", {})))
                 for name, spec in doc["variants"].items()}
     for i, fig in enumerate(doc.get("figures", [])):
         for j, name in enumerate(fig["variants"]):
@@ -110,9 +113,7 @@ def variant_system(study: Study, variant: Variant) -> System:
     except ScenarioError as exc:
         if exc.file != str(study.base):
             raise
-        changed = variant.document["instances"].keys() & set(
-            read_json(study.file)["variants"][variant.name].get("instances", {}))
-        for inst in changed:
+        for inst in variant.changed:
             prefix = f"$.instances.{inst}"
             if exc.path == prefix or exc.path.startswith(prefix + ".") or exc.path.startswith(prefix + "["):
                 raise ScenarioError(study.file, f"$.variants.{variant.name}" + exc.path[1:], exc.message) from None
