@@ -175,7 +175,7 @@ def run_study(study: Study, out: Path, jobs: int, stop: float | None = None, ste
               report: Report | None = None) -> dict[str, VariantResult]:
     """Run every variant (``jobs`` processes at most; 1 runs them here, one after
     the other) and return the results in the study's order."""
-    build.ensure_built()  # before the workers start, so that no two build at once
+    # load_study built every FMU the variants use, so no two workers build at once
     names = list(study.variants)
     results: dict[str, VariantResult] = {}
     if jobs <= 1:
