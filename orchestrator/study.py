@@ -4,7 +4,8 @@ A study file (checked against ``study.schema.json``) names a base scenario and i
 variants. A variant changes instances of the base: an entry with ``fmu`` replaces
 the instance (so a controller FMU swaps for another with the same interface), an
 entry without it updates the instance's parameters; its ``experiment`` entries
-replace the base's. Every variant is validated as
+replace the base's. A study-level ``recording`` replaces the base's for every
+variant. Every variant is validated as
 a scenario before anything runs; an error names the study file and the JSON path
 of the variant at fault.
 
@@ -92,6 +93,8 @@ def load_study(file: Path | str) -> Study:
     check_schema(base, base_doc, "scenario.schema.json")
     if "analysis" not in base_doc:
         raise ScenarioError(file, "$.base", f"{doc['base']} has no analysis section: a study compares metrics")
+    if "recording" in doc:
+        base_doc["recording"] = doc["recording"]
     variants = {name: Variant(name, spec.get("label", name), _apply(file, base_doc, name, spec),
                               frozenset(spec.get("instances", {})))
                 for name, spec in doc["variants"].items()}

@@ -136,3 +136,15 @@ def test_a_variant_can_replace_experiment_entries(fmus):
     plain, packets = (variant_system(study, study.variants[n]) for n in ("continuous", "packets"))
     assert plain.experiment.min_step == 1000 and packets.experiment.min_step == 1  # ticks: 1 us, 1 ns
     assert packets.experiment.stop == plain.experiment.stop
+
+
+def test_a_study_can_record_less_than_its_base(tmp_path, fmus):
+    doc = json.loads((SCENARIOS / "network_sweep.json").read_text())
+    doc["base"] = str(SCENARIOS / "jitter.json")
+    doc["variants"] = {"proposed_j0_l0": doc["variants"]["proposed_j0_l0"]}
+    doc.pop("figures")
+    study = load_study(_study(tmp_path, doc))
+    system = variant_system(study, study.variants["proposed_j0_l0"])
+    recorded = {f"{i}.{v}" for i, v in system.recorded}
+    assert "master_ctrl.tau[1]" in recorded and "channel_ms.packets_lost" in recorded
+    assert not any(r.startswith(("master_plant.", "operator.")) for r in recorded)
