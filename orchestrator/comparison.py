@@ -75,6 +75,11 @@ def _heading(key: str, short: bool = False) -> str:
     raise KeyError(key)
 
 
+def _cells(values: dict, keys: Sequence[str]) -> list[str]:
+    """A row's values for display: 4 significant digits, ``never`` for a time never reached."""
+    return ["never" if values[k] is None else f"{values[k]:.4g}" for k in keys]
+
+
 def terminal_table(rows: Sequence[tuple[str, dict]], title: str):
     """The comparison as a rich table, for the terminal."""
     from rich.table import Table
@@ -85,7 +90,7 @@ def terminal_table(rows: Sequence[tuple[str, dict]], title: str):
     for k in keys:
         table.add_column(_heading(k, short=True), justify="right")
     for label, values in rows:
-        table.add_row(label, *["never" if values[k] is None else f"{values[k]:.4g}" for k in keys])
+        table.add_row(label, *_cells(values, keys))
     return table
 
 
@@ -98,7 +103,7 @@ def write_table(out: Path, rows: Sequence[tuple[str, dict]], title: str) -> None
     for label, values in rows:
         writer.writerow([label] + ["" if values[k] is None else repr(values[k]) for k in keys])
     write_atomically(out / "comparison.csv", buf.getvalue())
-    body = [[label] + ["never" if values[k] is None else f"{values[k]:.4g}" for k in keys] for label, values in rows]
+    body = [[label] + _cells(values, keys) for label, values in rows]
     table = tabulate(body, headers=["controller"] + [_heading(k) for k in keys], tablefmt="github",
                      disable_numparse=True)
     write_atomically(out / "comparison.md", f"# {title}\n\n{table}\n\nSee the README for how each column is computed.\n")

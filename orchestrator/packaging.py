@@ -18,7 +18,6 @@ import os
 import shutil
 import subprocess
 import sys
-import sysconfig
 import tempfile
 import zipfile
 from pathlib import Path
@@ -88,13 +87,6 @@ class CompileError(RuntimeError):
     """The C compiler failed; the message holds its output."""
 
 
-def _platform() -> str:
-    """FMI 2.0 binaries folder of this machine (linux64, darwin64, win64)."""
-    system = sys.platform
-    bits = "64" if sys.maxsize > 2**32 else "32"
-    return {"linux": f"linux{bits}", "darwin": f"darwin{bits}", "win32": f"win{bits}"}[system]
-
-
 def package_c(source: Path, fmu_path: Path) -> None:
     """Compile the C model ``source`` (its modelDescription.xml beside it) into
     ``fmu_path`` (written atomically), with the FMI 2.0 headers shipped by fmpy. The
@@ -107,9 +99,8 @@ def package_c(source: Path, fmu_path: Path) -> None:
     compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
     if compiler is None:
         raise CompileError("no C compiler found (install gcc, or set CC)")
-    suffix = sysconfig.get_config_var("SHLIB_SUFFIX") or ".so"
     with tempfile.TemporaryDirectory(prefix="teleop_cbuild_") as tmp:
-        binary = Path(tmp) / f"{identifier}{suffix}"
+        binary = Path(tmp) / f"{identifier}{fmpy.sharedLibraryExtension}"
         cmd = [compiler, "-std=c99", "-O2", "-fPIC", "-shared", "-Wall", "-Wextra", f"-I{headers}",
                str(source), "-o", str(binary), "-lm"]
         proc = subprocess.run(cmd, capture_output=True, text=True)
@@ -119,7 +110,7 @@ def package_c(source: Path, fmu_path: Path) -> None:
         os.close(fd)
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
             z.write(xml, "modelDescription.xml")
-            z.write(binary, f"binaries/{_platform()}/{binary.name}")
+            z.write(binary, f"binaries/{fmpy.platform}/{binary.name}")
             z.write(source, f"sources/{source.name}")
         os.replace(partial, fmu_path)
 

@@ -92,7 +92,7 @@ class System:
     document: dict
 
 
-def _expand(ref: str) -> list[str]:
+def expand(ref: str) -> list[str]:
     """``inst.q[1:2]`` -> ``[inst.q[1], inst.q[2]]``; other references unchanged."""
     m = _SLICE.match(ref)
     if not m:
@@ -181,7 +181,7 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
     connections: list[Connection] = []
     fed: dict[str, str] = {}
     for i, (src, dst) in enumerate(doc["connections"]):
-        srcs, dsts = _expand(src), _expand(dst)
+        srcs, dsts = expand(src), expand(dst)
         if len(srcs) != len(dsts):
             raise ScenarioError(file, f"$.connections[{i}]", f"'{src}' has {len(srcs)} elements, '{dst}' has {len(dsts)}")
         for s_ref, d_ref in zip(srcs, dsts):

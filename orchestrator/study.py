@@ -85,6 +85,14 @@ def _apply(study_file: Path, base_doc: dict, name: str, spec: dict) -> dict:
 
 def load_study(file: Path | str) -> Study:
     """Read a study and validate every variant as a scenario (building the FMUs)."""
+    study = read_study(file)
+    for variant in study.variants.values():
+        variant_system(study, variant)
+    return study
+
+
+def read_study(file: Path | str) -> Study:
+    """Read a study and apply its variants to the base, without loading the FMUs."""
     file = Path(file)
     doc = read_json(file)
     check_schema(file, doc, "study.schema.json")
@@ -102,10 +110,7 @@ def load_study(file: Path | str) -> Study:
         for j, name in enumerate(fig["variants"]):
             if name not in variants:
                 raise ScenarioError(file, f"$.figures[{i}].variants[{j}]", f"no variant '{name}'")
-    study = Study(file, base, doc.get("description", ""), variants, doc.get("figures", []))
-    for variant in variants.values():
-        variant_system(study, variant)
-    return study
+    return Study(file, base, doc.get("description", ""), variants, doc.get("figures", []))
 
 
 def variant_system(study: Study, variant: Variant) -> System:
@@ -147,11 +152,12 @@ class _Progress:
 def run_variant(study_file: Path, name: str, out: Path, stop: float | None, step: float | None,
                 report: Report | multiprocessing.Queue | None = None) -> VariantResult:
     """Run one variant into ``out/<name>/``; a process worker's entry point, so it
-    reloads the study and returns errors as text (exceptions may not unpickle)."""
+    rereads the study (validated by the parent: only this variant is loaded here) and
+    returns errors as text (exceptions may not unpickle)."""
     if report is not None and not callable(report):  # a queue from the parent process
         report = _queue_reporter(report)
     try:
-        study = load_study(study_file)
+        study = read_study(study_file)
         system = with_overrides(variant_system(study, study.variants[name]), stop, step)
         observers = [_Progress(name, system, report)] if report else []
         origin = {"study": str(study.file), "variant": name}

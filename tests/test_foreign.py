@@ -24,7 +24,7 @@ from fmpy import read_model_description, simulate_fmu
 from conftest import SCENARIOS
 from orchestrator import container, ssp
 from orchestrator.run import load_system, simulate
-from orchestrator.scenario import ScenarioError
+from orchestrator.scenario import ScenarioError, expand
 
 SPAN, STEP = 5.0, 1e-3
 PAPER = json.loads((SCENARIOS / "paper.json").read_text())
@@ -34,12 +34,7 @@ TOLERANCE = 1e-9
 
 
 def _probed_names() -> list[str]:
-    out = []
-    for ref in PROBED:
-        base, _, rng = ref.partition("[")
-        a, b = rng.rstrip("]").split(":")
-        out += [f"{base}[{i}]" for i in range(int(a), int(b) + 1)]
-    return out
+    return [name for ref in PROBED for name in expand(ref)]
 
 
 @pytest.fixture(scope="module")
