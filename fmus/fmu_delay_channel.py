@@ -1,13 +1,13 @@
 """FMU ``DelayChannel``: a network between the two sides, continuous or by packets."""
 from math import inf
 
-from teleopmodels.delay import DELAY_CONSTANT, DELAY_SUM_OF_SINES, DelayModel, SampleHistory
+from teleopmodels.delay import DelayModel, SampleHistory
 from teleopmodels.fmi import FmuFace
-from teleopmodels.network import NS, DelayEstimator, Jitter, Loss, PacketLink, load_trace, to_ns
+from teleopmodels.kinds import ChannelMode, DelayKind, JitterKind, LossKind, checked, described
+from teleopmodels.network import DelayEstimator, Jitter, Loss, PacketLink, load_trace
+from teleopmodels.timebase import nearest_tick, to_seconds
 
 WIDTH = 6
-MODE_CONTINUOUS, MODE_PACKET = 0, 1
-DELAY_TRACE = 2
 _DEFAULT = DelayModel()
 
 
@@ -34,9 +34,8 @@ class DelayChannel(FmuFace):
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
         m = _DEFAULT
-        self.parameter("mode", MODE_CONTINUOUS, None, "0 continuous u(t - d(t)); 1 packets")
-        self.parameter("delay_kind", DELAY_SUM_OF_SINES, None,
-                       "0 constant d0; 1 d0 + sum a_i sin(w_i t); 2 replay the trace (packet mode)")
+        self.parameter("mode", int(ChannelMode.CONTINUOUS), None, described(ChannelMode))
+        self.parameter("delay_kind", int(DelayKind.SUM_OF_SINES), None, described(DelayKind))
         self.parameter("d0", m.d0, "s", "constant part of the delay")
         for i in (1, 2, 3):
             self.parameter(f"a[{i}]", m.a[i - 1], "s", f"amplitude of sine {i}")
@@ -46,11 +45,11 @@ class DelayChannel(FmuFace):
             self.parameter(f"y0[{i}]", 0.0, None, f"output {i} before the first sample or packet arrives")
         self.parameter("send_period", 0.001, "s", "packet mode: time between two packets")
         self.parameter("seed", 1, None, "packet mode: seed of the jitter and loss random stream")
-        self.parameter("jitter_kind", 0, None, "0 none; 1 uniform; 2 normal truncated at 0; 3 gamma; 4 Pareto (Lomax)")
+        self.parameter("jitter_kind", int(JitterKind.NONE), None, described(JitterKind))
         self.parameter("jitter_mean", 0.0, "s", "mean of the normal jitter")
         self.parameter("jitter_scale", 0.0, "s", "uniform width, normal std, gamma or Pareto scale")
         self.parameter("jitter_shape", 1.0, None, "gamma or Pareto shape")
-        self.parameter("loss_kind", 0, None, "0 none; 1 Bernoulli; 2 Gilbert-Elliott")
+        self.parameter("loss_kind", int(LossKind.NONE), None, described(LossKind))
         self.parameter("loss_rate", 0.0, None, "Bernoulli loss probability")
         self.parameter("ge_p", 0.0, None, "Gilbert-Elliott: probability good -> bad, per packet")
         self.parameter("ge_r", 1.0, None, "Gilbert-Elliott: probability bad -> good, per packet")
@@ -77,16 +76,15 @@ class DelayChannel(FmuFace):
         self._write_y = self.vector_writer("y", WIDTH)
 
     def initialize(self) -> None:
-        kind = self.delay_kind
-        if kind not in (DELAY_CONSTANT, DELAY_SUM_OF_SINES, DELAY_TRACE):
-            raise ValueError(f"delay_kind must be 0, 1 or 2, got {kind}")
-        profile = DELAY_CONSTANT if kind == DELAY_TRACE else kind  # a trace needs no profile
+        kind = checked(DelayKind, self.delay_kind, "delay_kind")
+        mode = checked(ChannelMode, self.mode, "mode")
+        profile = DelayKind.CONSTANT if kind == DelayKind.TRACE else kind  # a trace needs no profile
         self._model = DelayModel(profile, self.d0, tuple(self.vector("a", 3)), tuple(self.vector("w", 3)))
-        if self.mode == MODE_PACKET:
+        if mode == ChannelMode.PACKET:
             self._start_packets(kind)
             return
-        if self.mode != MODE_CONTINUOUS or kind == DELAY_TRACE:
-            raise ValueError(f"mode {self.mode} with delay_kind {kind}: a trace needs mode = 1; modes are 0 or 1")
+        if kind == DelayKind.TRACE:
+            raise ValueError("delay_kind 2 (trace) needs mode 1 (packet)")
         self._horizon = self._model.upper_bound()
         self._history = SampleHistory()
         self._trim_at = 4096
@@ -113,15 +111,15 @@ class DelayChannel(FmuFace):
     def _start_packets(self, kind: int) -> None:
         if self.send_period <= 0.0:
             raise ValueError(f"send_period must be positive, got {self.send_period}")
-        if self.jitter_kind not in range(5) or self.loss_kind not in range(3):
-            raise ValueError(f"jitter_kind must be 0-4 and loss_kind 0-2, got {self.jitter_kind}, {self.loss_kind}")
-        trace = load_trace(self.trace) if kind == DELAY_TRACE else None
-        self._link = PacketLink(self._model, Jitter(self.jitter_kind, self.jitter_mean, self.jitter_scale,
+        jitter_kind = checked(JitterKind, self.jitter_kind, "jitter_kind")
+        loss_kind = checked(LossKind, self.loss_kind, "loss_kind")
+        trace = load_trace(self.trace) if kind == DelayKind.TRACE else None
+        self._link = PacketLink(self._model, Jitter(jitter_kind, self.jitter_mean, self.jitter_scale,
                                                     self.jitter_shape),
-                                Loss(self.loss_kind, self.loss_rate, self.ge_p, self.ge_r, self.ge_loss_good,
+                                Loss(loss_kind, self.loss_rate, self.ge_p, self.ge_r, self.ge_loss_good,
                                      self.ge_loss_bad), trace, self.seed, DelayEstimator(self.rate_filter))
-        self._period_ns = to_ns(self.send_period)
-        self._next_send_ns = to_ns(self.start_time)
+        self._period_ns = nearest_tick(self.send_period)
+        self._next_send_ns = nearest_tick(self.start_time)
         self._write_y(self.vector("y0", WIDTH))
         self._publish_packets(self._next_send_ns)
 
@@ -129,7 +127,7 @@ class DelayChannel(FmuFace):
         link = self._link
         if link.held_value is not None:
             self._write_y(link.held_value)
-            self.delay = (now_ns - link.held_send_ns) / NS
+            self.delay = to_seconds(now_ns - link.held_send_ns)
         else:
             self.delay = 0.0
         self.delay_rate, self.delay_accel = link.estimator.rate, link.estimator.accel
@@ -137,10 +135,10 @@ class DelayChannel(FmuFace):
         self.packets_lost, self.packets_stale = float(link.lost), float(link.stale)
         # a send due now happens at the start of the next step: the next event is later
         next_send = self._next_send_ns if self._next_send_ns > now_ns else self._next_send_ns + self._period_ns
-        self.next_event_time = min(next_send, link.next_delivery_ns()) / NS
+        self.next_event_time = to_seconds(min(next_send, link.next_delivery_ns()))
 
     def _step_packets(self, t: float, h: float) -> None:
-        end_ns = to_ns(t + h)
+        end_ns = nearest_tick(t + h)
         link, value = self._link, self._read_u()
         # the sends due in [t, t + h), with the input as held over the step (a host
         # that steps to every next_event_time makes that the value at each send)

@@ -1,14 +1,24 @@
 """fmpy-based master algorithm for the teleoperation co-simulation.
 
-Modules, one idea each:
+What is connected, how it is stepped, what is recorded, each in its own place:
 
-* :mod:`.timebase`   - simulation time as an exact integer count of ticks
+* :mod:`.scenario`   - the system structure read and validated from a scenario file
 * :mod:`.build`      - which FMUs the project builds, and building them when stale
 * :mod:`.packaging`  - packaging one FMU (runs in a subprocess)
-* :mod:`.scenario`   - the system structure read and validated from a scenario file
 * :mod:`.slave`      - one FMU instance behind checked, preallocated FMI calls
-* :mod:`.algorithm`  - the master algorithm: coupling order, variable step, stepping
-* :mod:`.observers`  - what is recorded during a run (time series, progress bar)
-* :mod:`.metrics`, :mod:`.figures`, :mod:`.report` - what a run writes under results/
+* :mod:`.layout`     - the value vector: which outputs are read, where they live
+* :mod:`.execution`  - a system's instances alive and bound to the value vector
+* :mod:`.coupling`   - the coupling schemes (``gauss-seidel``, ``jacobi``), a registry
+* :mod:`.algorithm`  - the master algorithm: initialization, variable step, stepping
+* :mod:`.observers`  - what watches a run: the recorder, progress (the protocol)
+* :mod:`.writers`    - result formats (``csv``, ``parquet``, ``mat``), a registry
+* :mod:`.analysis`   - metrics, figures, the comparison table, the summary
+* :mod:`.provenance` - run.json: what produced a run and how it ended
+* :mod:`.files`      - atomic file writing
+* :mod:`.run`        - one run of a scenario into its results folder
+* :mod:`.study`      - a comparison study: one base scenario, many variants
+* :mod:`.ssp`, :mod:`.container` - the system for other tools (SSP, fmucontainer)
 * :mod:`.cli`        - the ``python -m orchestrator`` commands
+
+Time is the integer tick count of :mod:`teleopmodels.timebase`, shared with the FMUs.
 """

@@ -16,7 +16,7 @@ import sys
 from importlib.metadata import version
 from pathlib import Path
 
-from .observers import write_atomically
+from .files import write_atomically
 
 PROJECT = Path(__file__).resolve().parent.parent
 SOURCES = PROJECT / "fmus"

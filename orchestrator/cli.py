@@ -10,21 +10,35 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
-from . import build, comparison, container, ssp
+from teleopmodels.timebase import to_seconds
+
+from . import build, container, coupling, ssp, writers
+from .algorithm import RunInterrupted
+from .analysis import comparison
 from .build import BuildError
-from .observers import write_atomically
+from .files import write_atomically
 from .run import RESULTS, load_system, run_scenario, simulate
 from .scenario import ScenarioError
 from .slave import SlaveError
 from .study import load_study, run_study
-from .timebase import to_seconds
 
 
-def _experiment_args(p: argparse.ArgumentParser) -> None:
+def _experiment_args(p: argparse.ArgumentParser, stop: bool = True, scheme: bool = True) -> None:
     p.add_argument("scenario", type=Path, help="scenario JSON file, or an SSP archive (.ssp) or folder")
-    p.add_argument("--stop", type=float, help="override the stop time (s)")
+    if stop:
+        p.add_argument("--stop", type=float, help="override the stop time (s)")
     p.add_argument("--step", type=float, help="override the nominal communication step (s)")
-    p.add_argument("--coupling", choices=["gauss-seidel", "jacobi"], help="override the coupling scheme")
+    if scheme:
+        p.add_argument("--coupling", choices=list(coupling.SCHEMES), help="override the coupling scheme")
+
+
+def _formats(text: str) -> list[str]:
+    """``csv,parquet`` -> ``["csv", "parquet"]``, every name a known format."""
+    names = [f.strip() for f in text.split(",") if f.strip()]
+    unknown = [f for f in names if f not in writers.FORMATS]
+    if unknown or not names:
+        raise argparse.ArgumentTypeError(f"unknown format '{(unknown or [text])[0]}' (known: {', '.join(writers.FORMATS)})")
+    return names
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -32,6 +46,10 @@ def _parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run a scenario and write results/<scenario>/")
     _experiment_args(run)
+    run.add_argument("--record-interval", type=float, metavar="SECONDS",
+                     help="record every SECONDS instead of every communication point (metrics stay at full rate)")
+    run.add_argument("--format", type=_formats, metavar="LIST",
+                     help=f"result formats, comma-separated, from {', '.join(writers.FORMATS)} (default: the scenario's, else csv)")
     run.add_argument("--out", type=Path, help="results folder (default results/<scenario name>)")
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     run.add_argument("--quiet", action="store_true", help="no progress bar, no summary table")
@@ -46,7 +64,7 @@ def _parser() -> argparse.ArgumentParser:
     exp.add_argument("scenario", type=Path, help="scenario JSON file")
     exp.add_argument("out", type=Path, help="an .ssp archive, or a folder for any other name")
     ctr = sub.add_parser("export-container", help="pack a scenario's system into one FMU with fmucontainer")
-    _experiment_args(ctr)
+    _experiment_args(ctr, stop=False, scheme=False)  # the container steps Jacobi-like at one step size
     ctr.add_argument("out", type=Path, help="the container .fmu to write")
     tr = sub.add_parser("make-trace", help="write the synthetic delay trace (teleopmodels.network.synthetic_trace)")
     tr.add_argument("out", type=Path, help="CSV to write (send_time,delay)")
@@ -126,14 +144,14 @@ def main(argv: list[str] | None = None) -> int:
             built = build.ensure_built(args.models or None, force=args.force)
             console.print(f"built: {', '.join(built)}" if built else "all FMUs up to date")
         elif args.command == "run":
-            system = load_system(args.scenario, args.stop, args.step, args.coupling)
+            system = load_system(args.scenario, args.stop, args.step, args.coupling, args.record_interval, args.format)
             out = args.out or RESULTS / args.scenario.stem
             run_scenario(system, out, figures_on=not args.no_figures, quiet=args.quiet)
             console.print(f"results written to {out}")
         elif args.command == "export-ssp":
             console.print(f"SSP written to {ssp.export(load_system(args.scenario), args.out)}")
         elif args.command == "export-container":
-            system = load_system(args.scenario, args.stop, args.step, args.coupling)
+            system = load_system(args.scenario, step=args.step)
             console.print(f"container written to {container.build(system, args.out)}")
         elif args.command == "make-trace":
             from teleopmodels.network import synthetic_trace
@@ -146,6 +164,9 @@ def main(argv: list[str] | None = None) -> int:
     except ScenarioError as exc:
         console.print(f"[red]scenario error:[/red] {exc}", highlight=False)
         return 2
+    except RunInterrupted as exc:
+        console.print(f"[red]{exc}[/red]; the results of the steps so far are in the results folder", highlight=False)
+        return 130
     except (SlaveError, BuildError, StudyFailed) as exc:
         console.print(f"[red]error:[/red] {exc}", highlight=False)
         if args.command in ("run", "compare"):

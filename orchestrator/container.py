@@ -16,17 +16,18 @@ container FMU atomically.
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
+from teleopmodels.timebase import to_seconds
+
 from .build import BuildError
+from .files import replacing
 from .scenario import System
 from .ssp import value_text
-from .timebase import to_seconds
 
 _FMUCONTAINER = "import sys; from fmu_manipulation_toolbox.cli.fmucontainer import fmucontainer; sys.exit(fmucontainer())"
 
@@ -62,9 +63,6 @@ def build(system: System, out: Path) -> Path:
         built = work / doc["name"]
         if proc.returncode != 0 or not built.is_file():
             raise BuildError(f"fmucontainer failed for {system.file.name}:\n{proc.stdout}{proc.stderr}")
-        out.parent.mkdir(parents=True, exist_ok=True)
-        fd, partial = tempfile.mkstemp(suffix=".fmu.partial", dir=out.parent)
-        os.close(fd)
-        shutil.copyfile(built, partial)
-        os.replace(partial, out)
+        with replacing(out) as partial:
+            shutil.copyfile(built, partial)
     return out

@@ -23,6 +23,8 @@ import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
+from .files import replacing
+
 MODELS_PACKAGE = "teleopmodels"
 
 
@@ -71,16 +73,14 @@ def package(script: Path, fmu_path: Path) -> None:
         built = FmuBuilder.build_FMU(script, dest=Path(tmp) / f"{cls.__name__}.fmu",
                                      project_files=[models_dir], canGetAndSetFMUstate=True,
                                      canSerializeFMUstate=True)
-        fd, partial = tempfile.mkstemp(suffix=".fmu.partial", dir=fmu_path.parent)
-        os.close(fd)
-        with zipfile.ZipFile(built) as src, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as dst:
+        with replacing(fmu_path) as partial, zipfile.ZipFile(built) as src, \
+                zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as dst:
             for item in sorted(src.infolist(), key=lambda i: i.filename):
                 data = src.read(item.filename)
                 if item.filename == "modelDescription.xml":
                     data = complete_model_description(data, instance.units, cls.FEEDTHROUGH)
                 if "__pycache__" not in item.filename:
                     dst.writestr(item.filename, data)
-        os.replace(partial, fmu_path)
 
 
 class CompileError(RuntimeError):
@@ -106,13 +106,10 @@ def package_c(source: Path, fmu_path: Path) -> None:
         proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode != 0:
             raise CompileError(f"{' '.join(cmd)}\n{proc.stdout}{proc.stderr}")
-        fd, partial = tempfile.mkstemp(suffix=".fmu.partial", dir=fmu_path.parent)
-        os.close(fd)
-        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
+        with replacing(fmu_path) as partial, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
             z.write(xml, "modelDescription.xml")
             z.write(binary, f"binaries/{fmpy.platform}/{binary.name}")
             z.write(source, f"sources/{source.name}")
-        os.replace(partial, fmu_path)
 
 
 if __name__ == "__main__":

@@ -1,105 +1,167 @@
 """One run of a scenario and what it writes under ``results/``.
 
-``results/<scenario>/`` receives ``timeseries.csv`` (written even when the run
-fails, with what was recorded so far), ``metrics.json``, ``run.json``, ``run.log``
-and, for a scenario with an ``analysis`` section, the figures ``fig2``-``fig9``.
+``results/<scenario>/`` receives ``run.json`` (provenance, rewritten with how the
+run ended), ``run.log``, the time series in every format of the recording
+(``timeseries.csv`` by default; streamed, so it holds what was recorded so far when
+the run fails, is interrupted or is killed) and, for a scenario with an ``analysis``
+section, ``metrics.json`` and the figures ``fig2``-``fig9``. SIGINT and SIGTERM end a
+run after the step in progress, with every result of the steps so far written.
 """
 from __future__ import annotations
 
-import dataclasses
 import json
 import logging
+import signal
 import sys
+import threading
+import time
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Sequence
+from typing import Iterator, Sequence
 
-from . import build, figures, metrics, report, ssp
-from .algorithm import MasterAlgorithm, Observer, RunStats
-from .observers import ProgressBar, TimeSeriesRecorder, write_atomically
-from .scenario import System, load
-from .timebase import to_ticks
+from teleopmodels.timebase import to_seconds
+
+from . import build, provenance, ssp
+from .algorithm import MasterAlgorithm, RunInterrupted, RunStats
+from .analysis import figures
+from .analysis.metrics import MetricsObserver
+from .analysis.summary import print_summary
+from .files import write_atomically
+from .observers import Observer
+from .observers.progress import terminal_progress
+from .observers.recorder import Recorder
+from .scenario import System, load, with_overrides
+from .writers import FORMATS, Column
+from .writers.memory import Table
 
 RESULTS = build.PROJECT / "results"
+LOG = logging.getLogger("orchestrator")
 
 
 def load_system(file: Path | str, stop: float | None = None, step: float | None = None,
-                coupling: str | None = None) -> System:
+                coupling: str | None = None, record_interval: float | None = None,
+                formats: Sequence[str] | None = None) -> System:
     """Read a scenario (building the project's FMUs it needs), or an SSP archive or
-    folder, with optional overrides of the experiment's stop time (s), nominal step
-    (s) and coupling scheme."""
+    folder, with the overrides of :func:`~orchestrator.scenario.with_overrides`."""
     file = Path(file)
-    if file.suffix == ".ssp" or file.is_dir():
-        return with_overrides(ssp.load(file, build.resolve_model, step), stop, step, coupling)
-    return with_overrides(load(file, build.resolve_model), stop, step, coupling)
+    system = ssp.load(file, build.resolve_model, step) if file.suffix == ".ssp" or file.is_dir() \
+        else load(file, build.resolve_model)
+    return with_overrides(system, stop, step, coupling, record_interval, formats)
 
 
-def with_overrides(system: System, stop: float | None = None, step: float | None = None,
-                   coupling: str | None = None) -> System:
-    """``system`` with its experiment's stop time (s), nominal step (s) or coupling
-    scheme replaced where given."""
-    ex = system.experiment
-    changes = {}
-    if stop is not None:
-        changes["stop"] = to_ticks(stop, "--stop")
-    if step is not None:
-        changes["step"] = to_ticks(step, "--step")
-        changes["min_step"] = min(ex.min_step, changes["step"])
-    if coupling is not None:
-        changes["coupling"] = coupling
-    if changes:
-        system.experiment = dataclasses.replace(ex, **changes)
-    return system
+def columns(system: System, names: Sequence[str]) -> list[Column]:
+    """The recorded outputs ``names`` (``instance.variable``) described from the FMUs'
+    model descriptions."""
+    out = []
+    for name in names:
+        inst, _, var = name.partition(".")
+        v = system.instances[inst].variables[var]
+        out.append(Column(name, v.unit or (v.declaredType.unit if v.declaredType else None) or "",
+                          v.description or "", v.causality))
+    return out
 
 
-def simulate(system: System, csv_path: Path | None = None, progress: bool = False,
-             profile: bool = False, observers: Sequence[Observer] = ()) -> tuple[RunStats, TimeSeriesRecorder]:
-    """Run the system, recording its ``recording`` variables in memory (and to
-    ``csv_path`` at the end, also after a failure); ``observers`` watch it too."""
-    algorithm = MasterAlgorithm(system, profile=profile)
-    recorder = TimeSeriesRecorder([f"{i}.{v}" for i, v in system.recorded], algorithm.columns, csv_path)
-    algorithm.observers.append(recorder)
-    algorithm.observers.extend(observers)
+def table_recorder(system: System, names: Sequence[str]) -> tuple[Recorder, Table]:
+    """A recorder of the outputs ``names`` at the system's recording interval into an
+    in-memory :class:`~orchestrator.writers.memory.Table`."""
+    ex, table = system.experiment, Table()
+    return Recorder(columns(system, names), [table], ex.start, ex.stop, system.recording.interval), table
+
+
+def simulate(system: System, progress: bool = False, profile: bool = False,
+             observers: Sequence[Observer] = ()) -> tuple[RunStats, Table]:
+    """Run the system with its recording kept in memory (no file written); ``observers``
+    watch it too. Returns the run's figures and the recorded table."""
+    recorder, table = table_recorder(system, system.recording.columns)
+    watchers = [recorder, *observers]
     if progress:
         ex = system.experiment
-        algorithm.observers.append(ProgressBar(ex.start, ex.stop, system.file.stem))
-    return algorithm.run(), recorder
+        watchers.append(terminal_progress(system.file.stem, ex.start, ex.stop))
+    return MasterAlgorithm(system, watchers, profile=profile).run(), table
+
+
+@contextmanager
+def _stop_on_signals(algorithm: MasterAlgorithm) -> Iterator[None]:
+    """SIGINT and SIGTERM ask ``algorithm`` to stop after its step (main thread only;
+    elsewhere the signals keep their handlers)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    signals = (signal.SIGINT, signal.SIGTERM)
+    previous = {s: signal.signal(s, lambda *_: algorithm.request_stop()) for s in signals}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
 
 
 def _log_to(path: Path) -> logging.Handler:
     handler = logging.FileHandler(path, mode="w")
     handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
     handler.setLevel(logging.DEBUG)
-    root = logging.getLogger("orchestrator")
-    root.setLevel(logging.DEBUG)
-    root.addHandler(handler)
+    LOG.setLevel(logging.DEBUG)
+    LOG.addHandler(handler)
     return handler
 
 
 def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool = False,
-                 observers: Sequence[Observer] = (), origin: dict | None = None) -> tuple[dict | None, TimeSeriesRecorder]:
+                 observers: Sequence[Observer] = (), origin: dict | None = None) -> tuple[dict | None, RunStats]:
     """Run and write every result file into ``out``; returns the metrics (None if the
-    scenario has no analysis section) and the recording. A failure propagates after
-    the time series recorded so far has been written. ``origin`` goes into run.json
-    (where a scenario built by a study came from)."""
+    scenario has no analysis section) and the run's figures. A failure or an interrupt
+    propagates after every result of the steps so far is written. ``origin`` goes
+    into run.json (where a scenario built by a study came from)."""
     out.mkdir(parents=True, exist_ok=True)
     handler = _log_to(out / "run.log")
+    record = provenance.provenance(system, sys.argv)
+    if origin:
+        record["origin"] = origin
+    ex, rec = system.experiment, system.recording
     try:
-        record = report.provenance(system, sys.argv)
-        if origin:
-            record["origin"] = origin
         write_atomically(out / "run.json", json.dumps(record, indent=2) + "\n")
-        stats, recorder = simulate(system, out / "timeseries.csv", progress=not quiet, observers=observers)
-        logging.getLogger("orchestrator").info("%d steps in %.3f s", stats.steps, stats.wall_time)
-        if not system.analysis:
-            return None, recorder
-        t, data = recorder.table()
-        result = metrics.compute(system, t, data, recorder.columns, stats.steps, stats.wall_time)
-        write_atomically(out / "metrics.json", json.dumps(result, indent=2) + "\n")
-        if figures_on:
-            figures.write_figures(out, system.analysis, t, data, recorder.columns)
+        writers = [FORMATS[f](out) for f in rec.formats]
+        watchers: list[Observer] = [Recorder(columns(system, rec.columns), writers, ex.start, ex.stop, rec.interval,
+                                             {"run.json": json.dumps(record)})]
+        metrics = MetricsObserver(system) if system.analysis else None
+        table = None
+        if metrics:
+            watchers.append(metrics)
+            if figures_on:
+                figure_recorder, table = table_recorder(system, figures.columns(system.analysis))
+                watchers.append(figure_recorder)
+        watchers += observers
         if not quiet:
-            report.print_summary(result)
-        return result, recorder
+            watchers.append(terminal_progress(system.file.stem, ex.start, ex.stop))
+        algorithm = MasterAlgorithm(system, watchers)
+        wall0 = time.perf_counter()
+        try:
+            with _stop_on_signals(algorithm):
+                stats = algorithm.run()
+        except BaseException as exc:
+            status = "interrupted" if isinstance(exc, (RunInterrupted, KeyboardInterrupt)) else "failed"
+            write_atomically(out / "run.json", json.dumps(provenance.ended(
+                record, status, algorithm.steps, to_seconds(algorithm.ticks), time.perf_counter() - wall0, exc),
+                indent=2) + "\n")
+            if metrics and metrics.started:
+                _write_metrics(out, metrics)  # of the steps done
+            raise
+        LOG.info("%d steps in %.3f s", stats.steps, stats.wall_time)
+        write_atomically(out / "run.json", json.dumps(provenance.ended(
+            record, "complete", stats.steps, to_seconds(stats.stop_ticks), stats.wall_time), indent=2) + "\n")
+        if not metrics:
+            return None, stats
+        result = _write_metrics(out, metrics)
+        if table is not None:
+            figures.write_figures(out, system.analysis, *table.table(), table.columns)
+        if not quiet:
+            print_summary(result, stats.steps, stats.wall_time)
+        return result, stats
     finally:
-        logging.getLogger("orchestrator").removeHandler(handler)
+        LOG.removeHandler(handler)
         handler.close()
+
+
+def _write_metrics(out: Path, metrics: MetricsObserver) -> dict:
+    result = metrics.result()
+    write_atomically(out / "metrics.json", json.dumps(result, indent=2) + "\n")
+    return result

@@ -2,23 +2,32 @@
 
 A scenario is a JSON file checked against ``scenario.schema.json`` and then against
 the FMUs' model descriptions, before anything runs. Every error is a
-:class:`ScenarioError` naming the file and the JSON path at fault.
+:class:`ScenarioError` naming the file and the JSON path at fault. The schema's
+lists of coupling schemes and result formats come from their registries
+(:mod:`.coupling`, :mod:`.writers`).
+
+A :class:`System` is what a scenario says, resolved: it keeps no raw JSON, and
+:func:`with_overrides` gives a new system rather than changing one.
 """
 from __future__ import annotations
 
+import dataclasses
 import fnmatch
 import json
 import re
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Sequence
 
 import jsonschema
 from fmpy import read_model_description
 from fmpy.model_description import ModelDescription, ScalarVariable
 
-from .timebase import to_ticks
+from teleopmodels.timebase import NotWholeTicks, to_ticks
+
+from . import coupling as schemes
+from . import writers
 
 _SLICE = re.compile(r"^(?P<base>.*)\[(?P<a>\d+):(?P<b>\d+)\]$")
 
@@ -79,17 +88,86 @@ class Experiment:
     variable_step: bool
 
 
-@dataclass
+@dataclass(frozen=True)
+class Recording:
+    """What a run records: the outputs (``(instance, variable)``, resolved from the
+    glob ``patterns``), the interval (ticks; ``None``: every communication point) and
+    the result formats (names of :data:`orchestrator.writers.FORMATS`)."""
+
+    patterns: tuple[str, ...]
+    variables: tuple[tuple[str, str], ...]
+    interval: int | None
+    formats: tuple[str, ...]
+
+    @property
+    def columns(self) -> list[str]:
+        """The recorded outputs as ``instance.variable``."""
+        return [f"{i}.{v}" for i, v in self.variables]
+
+
+@dataclass(frozen=True)
 class System:
-    """Everything a run needs to know about what is connected."""
+    """Everything a run needs to know about what is connected, how it is stepped
+    (the experiment) and what is recorded and analysed."""
 
     file: Path
+    description: str
     instances: dict[str, Instance]
     connections: list[Connection]
     experiment: Experiment
-    recorded: list[tuple[str, str]]
+    recording: Recording
     analysis: dict | None
-    document: dict
+
+
+def ticks(file: Path | str, path: str, seconds: float) -> int:
+    """``seconds`` as ticks; a value that is not whole ticks is a :class:`ScenarioError`
+    at ``path`` (a JSON path, or the command-line option that gave it)."""
+    try:
+        return to_ticks(seconds)
+    except NotWholeTicks as exc:
+        raise ScenarioError(file, path, str(exc)) from None
+
+
+def with_overrides(system: System, stop: float | None = None, step: float | None = None,
+                   coupling: str | None = None, record_interval: float | None = None,
+                   formats: Sequence[str] | None = None) -> System:
+    """A copy of ``system`` with the stop time (s), nominal step (s), coupling scheme,
+    recording interval (s) or result formats replaced where given (command-line
+    options: an error names the option)."""
+    ex, rec = system.experiment, system.recording
+    changes: dict = {}
+    if stop is not None:
+        changes["stop"] = ticks(system.file, "--stop", stop)
+        if changes["stop"] <= ex.start:
+            raise ScenarioError(system.file, "--stop", "stop must be after start")
+    if step is not None:
+        changes["step"] = ticks(system.file, "--step", step)
+        if changes["step"] <= 0:
+            raise ScenarioError(system.file, "--step", "the step must be positive")
+        changes["min_step"] = min(ex.min_step, changes["step"])
+    if coupling is not None:
+        if coupling not in schemes.SCHEMES:
+            raise ScenarioError(system.file, "--coupling", f"unknown coupling scheme '{coupling}' "
+                                f"(known: {', '.join(schemes.SCHEMES)})")
+        changes["coupling"] = coupling
+    recording: dict = {}
+    if record_interval is not None:
+        recording["interval"] = _interval(system.file, "--record-interval", record_interval)
+    if formats is not None:
+        unknown = [f for f in formats if f not in writers.FORMATS]
+        if unknown or not formats:
+            raise ScenarioError(system.file, "--format", f"unknown result format '{(unknown or [''])[0]}' "
+                                f"(known: {', '.join(writers.FORMATS)})")
+        recording["formats"] = tuple(dict.fromkeys(formats))
+    return dataclasses.replace(system, experiment=dataclasses.replace(ex, **changes),
+                               recording=dataclasses.replace(rec, **recording))
+
+
+def _interval(file: Path | str, path: str, seconds: float) -> int:
+    interval = ticks(file, path, seconds)
+    if interval <= 0:
+        raise ScenarioError(file, path, "the recording interval must be positive")
+    return interval
 
 
 def expand(ref: str) -> list[str]:
@@ -122,10 +200,21 @@ def read_json(file: Path) -> dict:
     return doc
 
 
+def _rules(schema: str) -> dict:
+    """The package's JSON schema ``schema``, with the registries' names filled in."""
+    rules = json.loads(resources.files(__package__).joinpath(schema).read_text())
+    enums = rules.get("$defs", {})
+    if "coupling" in enums:
+        enums["coupling"]["enum"] = list(schemes.SCHEMES)
+    if "format" in enums:
+        enums["format"]["enum"] = list(writers.FORMATS)
+    return rules
+
+
 def check_schema(file: Path, doc: dict, schema: str) -> None:
     """Raise a :class:`ScenarioError` at the first place ``doc`` breaks the package's
     JSON schema file ``schema``."""
-    rules = json.loads(resources.files(__package__).joinpath(schema).read_text())
+    rules = _rules(schema)
     errors = sorted(jsonschema.Draft202012Validator(rules).iter_errors(doc), key=lambda e: list(e.path))
     if errors:
         raise ScenarioError(file, errors[0].json_path, errors[0].message)
@@ -195,23 +284,29 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
             connections.append(Connection(s_inst, s_var.name, d_inst, d_var.name))
 
     ex = doc["experiment"]
-    start = to_ticks(ex.get("start", 0.0), "$.experiment.start")
-    stop = to_ticks(ex["stop"], "$.experiment.stop")
-    step = to_ticks(ex["step"], "$.experiment.step")
-    min_step = to_ticks(ex.get("min_step", ex["step"] / 1000), "$.experiment.min_step")
+    start = ticks(file, "$.experiment.start", ex.get("start", 0.0))
+    stop = ticks(file, "$.experiment.stop", ex["stop"])
+    step = ticks(file, "$.experiment.step", ex["step"])
+    # the default min_step is a thousandth of the step, in whole ticks
+    min_step = ticks(file, "$.experiment.min_step", ex["min_step"]) if "min_step" in ex else max(step // 1000, 1)
     if stop <= start:
         raise ScenarioError(file, "$.experiment.stop", "stop must be after start")
     if not 0 < min_step <= step:
         raise ScenarioError(file, "$.experiment.min_step", "min_step must be positive and at most step")
-    experiment = Experiment(start, stop, step, min_step, ex.get("coupling", "gauss-seidel"), ex.get("variable_step", True))
+    experiment = Experiment(start, stop, step, min_step, ex.get("coupling", schemes.DEFAULT),
+                            ex.get("variable_step", True))
 
+    rec = doc.get("recording", {})
     all_outputs = [(n, v.name) for n, inst in instances.items() for v in inst.outputs()]
     recorded: list[tuple[str, str]] = []
-    for j, pattern in enumerate(doc.get("recording", {}).get("variables", ["*"])):
+    patterns = rec.get("variables", ["*"])
+    for j, pattern in enumerate(patterns):
         hits = [o for o in all_outputs if fnmatch.fnmatchcase(f"{o[0]}.{o[1]}", pattern)]
         if not hits:
             raise ScenarioError(file, f"$.recording.variables[{j}]", f"'{pattern}' matches no Real output")
         recorded += [o for o in hits if o not in recorded]
+    interval = _interval(file, "$.recording.interval", rec["interval"]) if "interval" in rec else None
+    recording = Recording(tuple(patterns), tuple(recorded), interval, tuple(dict.fromkeys(rec.get("formats", ["csv"]))))
 
     analysis = doc.get("analysis")
     if analysis:
@@ -222,4 +317,4 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
         for path, name in roles:
             if name not in instances:
                 raise ScenarioError(file, path, f"unknown instance '{name}'")
-    return System(file, instances, connections, experiment, recorded, analysis, doc)
+    return System(file, doc.get("description", ""), instances, connections, experiment, recording, analysis)

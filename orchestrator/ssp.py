@@ -26,7 +26,9 @@ from pathlib import Path
 from typing import Callable
 from xml.etree import ElementTree as ET
 
-from .observers import write_atomically
+from teleopmodels.timebase import to_seconds
+
+from .files import write_atomically
 from .scenario import ScenarioError, System, from_document
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
@@ -82,14 +84,30 @@ def system_structure(system: System) -> bytes:
     for c in system.connections:
         ET.SubElement(connections, _q(SSD, "Connection"), startElement=c.source, startConnector=c.output,
                       endElement=c.destination, endConnector=c.input)
-    doc = system.document
-    ET.SubElement(root, _q(SSD, "DefaultExperiment"), startTime=repr(float(doc["experiment"].get("start", 0.0))),
-                  stopTime=repr(float(doc["experiment"]["stop"])))
+    ex = system.experiment
+    ET.SubElement(root, _q(SSD, "DefaultExperiment"), startTime=repr(to_seconds(ex.start)),
+                  stopTime=repr(to_seconds(ex.stop)))
     annotation = ET.SubElement(ET.SubElement(root, _q(SSD, "Annotations")), _q(SSC, "Annotation"), type=ANNOTATION)
-    carried = {k: doc[k] for k in ("description", "experiment", "recording", "analysis") if k in doc}
+    carried = scenario_sections(system)
     ET.SubElement(annotation, _q(_TC, "Scenario")).text = json.dumps(carried, indent=1)
     ET.indent(root)
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
+
+
+def scenario_sections(system: System) -> dict:
+    """The scenario sections SSP 1.0 has no element for, from the system: the
+    description, the experiment (s), the recording and the analysis."""
+    ex, rec = system.experiment, system.recording
+    carried: dict = {"description": system.description} if system.description else {}
+    carried["experiment"] = {"start": to_seconds(ex.start), "stop": to_seconds(ex.stop), "step": to_seconds(ex.step),
+                             "min_step": to_seconds(ex.min_step), "coupling": ex.coupling,
+                             "variable_step": ex.variable_step}
+    carried["recording"] = {"variables": list(rec.patterns), "formats": list(rec.formats)}
+    if rec.interval is not None:
+        carried["recording"]["interval"] = to_seconds(rec.interval)
+    if system.analysis:
+        carried["analysis"] = system.analysis
+    return carried
 
 
 def export(system: System, out: Path) -> Path:

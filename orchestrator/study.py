@@ -27,9 +27,10 @@ from typing import Callable
 import numpy as np
 
 from . import build
-from .metrics import JOINTS, SIDES
-from .run import run_scenario, with_overrides
-from .scenario import ScenarioError, System, check_schema, from_document, read_json
+from .analysis.metrics import JOINTS, SIDES
+from .observers.progress import Progress
+from .run import run_scenario, table_recorder
+from .scenario import ScenarioError, System, check_schema, from_document, read_json, with_overrides
 
 #: A progress callback: (variant name, fraction of the run done).
 Report = Callable[[str, float], None]
@@ -129,26 +130,6 @@ def variant_system(study: Study, variant: Variant) -> System:
                             f"on the base {study.base.name}, {exc.path}: {exc.message}") from None
 
 
-class _Progress:
-    """Observer that reports the fraction of the run done, every 256 steps."""
-
-    def __init__(self, name: str, system: System, report: Report) -> None:
-        ex = system.experiment
-        self._name, self._start, self._span, self._report = name, ex.start, ex.stop - ex.start, report
-        self._n = 0
-
-    def on_start(self, ticks: int, values: np.ndarray) -> None:
-        self._report(self._name, 0.0)
-
-    def on_step(self, ticks: int, values: np.ndarray) -> None:
-        self._n += 1
-        if not self._n & 255:
-            self._report(self._name, (ticks - self._start) / self._span)
-
-    def on_end(self) -> None:
-        self._report(self._name, 1.0)
-
-
 def run_variant(study_file: Path, name: str, out: Path, stop: float | None, step: float | None,
                 report: Report | multiprocessing.Queue | None = None) -> VariantResult:
     """Run one variant into ``out/<name>/``; a process worker's entry point, so it
@@ -159,20 +140,21 @@ def run_variant(study_file: Path, name: str, out: Path, stop: float | None, step
     try:
         study = read_study(study_file)
         system = with_overrides(variant_system(study, study.variants[name]), stop, step)
-        observers = [_Progress(name, system, report)] if report else []
+        keys = [(side, signal, j) for side in SIDES for signal in ("e", "tau") for j in JOINTS]
+        recorder, table = table_recorder(system, [f"{system.analysis[side]['controller']}.{signal}[{j}]"
+                                                  for side, signal, j in keys])
+        observers = [recorder]
+        if report:
+            ex = system.experiment
+            observers.append(Progress(ex.start, ex.stop, lambda fraction: report(name, fraction)))
         origin = {"study": str(study.file), "variant": name}
-        metrics, recorder = run_scenario(system, out / name, figures_on=False, quiet=True,
-                                         observers=observers, origin=origin)
+        metrics, _ = run_scenario(system, out / name, figures_on=False, quiet=True,
+                                  observers=observers, origin=origin)
     except Exception as exc:  # noqa: BLE001 - reported per variant; the others go on
         return VariantResult(name, error=f"{type(exc).__name__}: {exc}")
-    t, data = recorder.table()
-    col = {c: i for i, c in enumerate(recorder.columns)}
+    t, data = table.table()
     series = {"time": t}
-    for side in SIDES:
-        ctrl = system.analysis[side]["controller"]
-        for signal in ("e", "tau"):
-            for j in JOINTS:
-                series[f"{side}.{signal}[{j}]"] = data[:, col[f"{ctrl}.{signal}[{j}]"]]
+    series.update({f"{side}.{signal}[{j}]": data[:, k] for k, (side, signal, j) in enumerate(keys)})
     return VariantResult(name, metrics, series)
 
 

@@ -4,7 +4,8 @@ from __future__ import annotations
 import numpy as np
 
 from conftest import Single
-from teleopmodels.delay import DELAY_CONSTANT, DelayModel
+from teleopmodels.delay import DelayModel
+from teleopmodels.kinds import DelayKind
 
 H = 1e-3
 PROFILE = {"delay_kind": 1, "d0": 0.2, "a[1]": 0.05, "a[2]": 0.06, "a[3]": 0.02, "w[1]": 1.0, "w[2]": 3.0, "w[3]": 8.0}
@@ -67,6 +68,6 @@ def test_y0_is_output_until_the_first_sample_arrives(fmus):
 
 
 def test_constant_delay_model():
-    m = DelayModel(kind=DELAY_CONSTANT, d0=0.15)
+    m = DelayModel(kind=DelayKind.CONSTANT, d0=0.15)
     assert m.derivatives(3.7) == (0.15, 0.0, 0.0)
     assert m.upper_bound() == 0.15

@@ -13,8 +13,9 @@ import pytest
 from conftest import SCENARIOS, Single
 from orchestrator.run import load_system, simulate
 from teleopmodels.delay import DelayModel
-from teleopmodels.network import (JITTER_GAMMA, LOSS_BERNOULLI, LOSS_GILBERT_ELLIOTT, NS, TRACES,
-                                  DelayEstimator, Jitter, Loss, PacketLink, synthetic_trace)
+from teleopmodels.kinds import JitterKind, LossKind
+from teleopmodels.network import TRACES, DelayEstimator, Jitter, Loss, PacketLink, synthetic_trace
+from teleopmodels.timebase import TICKS_PER_SECOND as NS
 
 PACKET = {"mode": 1, "send_period": 0.001}
 MS = 1_000_000
@@ -78,7 +79,7 @@ def _binomial_bound(n, p, sigmas=4.0):
 
 def test_bernoulli_loss_count_matches_its_rate():
     n, p = 20000, 0.05
-    link = PacketLink(DelayModel(0, 0.1), Jitter(), Loss(LOSS_BERNOULLI, rate=p), None, 3, DelayEstimator())
+    link = PacketLink(DelayModel(0, 0.1), Jitter(), Loss(LossKind.BERNOULLI, rate=p), None, 3, DelayEstimator())
     for k in range(n):
         link.send(k * MS, (0.0,))
     assert abs(link.lost - n * p) < _binomial_bound(n, p)
@@ -87,7 +88,7 @@ def test_bernoulli_loss_count_matches_its_rate():
 
 def test_gilbert_elliott_loss_rate_and_bursts():
     n, pg, rg = 50000, 0.01, 0.2
-    loss = Loss(LOSS_GILBERT_ELLIOTT, p=pg, r=rg, loss_good=0.0, loss_bad=1.0)
+    loss = Loss(LossKind.GILBERT_ELLIOTT, p=pg, r=rg, loss_good=0.0, loss_bad=1.0)
     rate = loss.stationary_loss_rate()  # p / (p + r)
     link = PacketLink(DelayModel(0, 0.1), Jitter(), loss, None, 5, DelayEstimator())
     lost = []
@@ -108,8 +109,8 @@ def test_gilbert_elliott_loss_rate_and_bursts():
     assert np.mean(runs) == pytest.approx(1 / rg, rel=0.15)  # mean burst 1 / r packets
 
 
-JITTERY = {**PACKET, "delay_kind": 0, "d0": 0.2, "jitter_kind": JITTER_GAMMA, "jitter_scale": 0.004,
-           "jitter_shape": 2.0, "loss_kind": LOSS_BERNOULLI, "loss_rate": 0.05}
+JITTERY = {**PACKET, "delay_kind": 0, "d0": 0.2, "jitter_kind": JitterKind.GAMMA, "jitter_scale": 0.004,
+           "jitter_shape": 2.0, "loss_kind": LossKind.BERNOULLI, "loss_rate": 0.05}
 
 
 def test_the_same_seed_gives_the_same_bits_whatever_the_host_step(fmus):
@@ -186,7 +187,7 @@ def test_the_bundled_trace_is_what_the_generator_makes_and_replays_exactly(fmus)
 @pytest.mark.parametrize("kind,mean,scale,shape,expected", [
     (1, 0.0, 0.004, 1.0, 0.002),                                      # uniform on [0, scale]: scale / 2
     (2, 0.001, 0.002, 1.0, None),                                     # normal truncated at 0: see below
-    (JITTER_GAMMA, 0.0, 0.002, 2.0, 0.004),                           # gamma: shape * scale
+    (JitterKind.GAMMA, 0.0, 0.002, 2.0, 0.004),                           # gamma: shape * scale
     (4, 0.0, 0.002, 3.0, 0.001),                                      # Lomax: scale / (shape - 1)
 ])
 def test_jitter_distributions_have_their_means(kind, mean, scale, shape, expected):

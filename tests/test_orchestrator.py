@@ -11,7 +11,7 @@ import pytest
 
 import reference
 from conftest import PROJECT, SCENARIOS
-from orchestrator.algorithm import coupling_order
+from orchestrator.coupling import stages as coupling_order
 from orchestrator.run import load_system, run_scenario, simulate
 from orchestrator.scenario import ScenarioError
 
@@ -144,7 +144,7 @@ def test_short_run_converges_to_the_monolithic_reference(fmus):
 
 def test_an_instant_announced_as_whole_nanoseconds_lands_on_that_tick():
     # n / 1e9 as a double is a hair above or below n ns; the step must end on tick n
-    from orchestrator.timebase import ticks_at_or_after
+    from teleopmodels.timebase import ticks_at_or_after
     rng = np.random.default_rng(4)
     for n in rng.integers(0, 60 * 10**9, 20000):
         assert ticks_at_or_after(int(n) / 1e9) == n

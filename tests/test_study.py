@@ -105,10 +105,7 @@ def test_results_do_not_depend_on_the_number_of_processes(tmp_path, fmus):
         assert main(["compare", str(study), "--stop", "0.5", "--jobs", jobs, "--out", str(tmp_path / jobs)]) == 0
     for f in ("comparison.csv", "proposed/timeseries.csv", "PD2/timeseries.csv", "PD2/metrics.json"):
         one, two = (tmp_path / "1" / f).read_bytes(), (tmp_path / "2" / f).read_bytes()
-        if f.endswith("metrics.json"):  # equal but for the wall time
-            one, two = (json.loads(x) for x in (one, two))
-            one.pop("wall_time_s"), two.pop("wall_time_s")
-        assert one == two, f
+        assert one == two, f  # metrics.json too: the wall time is in run.json
 
 
 def test_pd1_with_gains_that_satisfy_its_condition_keeps_errors_bounded(fmus):
@@ -145,6 +142,6 @@ def test_a_study_can_record_less_than_its_base(tmp_path, fmus):
     doc.pop("figures")
     study = load_study(_study(tmp_path, doc))
     system = variant_system(study, study.variants["proposed_j0_l0"])
-    recorded = {f"{i}.{v}" for i, v in system.recorded}
+    recorded = set(system.recording.columns)
     assert "master_ctrl.tau[1]" in recorded and "channel_ms.packets_lost" in recorded
     assert not any(r.startswith(("master_plant.", "operator.")) for r in recorded)

@@ -10,27 +10,26 @@ from dataclasses import dataclass
 from math import cos, sin
 from typing import List, Sequence, Tuple
 
-#: Delay model kinds (an Integer FMU parameter).
-DELAY_CONSTANT = 0
-DELAY_SUM_OF_SINES = 1
+from .kinds import DelayKind
+
 
 
 @dataclass(frozen=True)
 class DelayModel:
-    """``d(t) = d0 + sum_i a_i sin(w_i t)`` (s); ``kind = DELAY_CONSTANT`` gives ``d0``.
+    """``d(t) = d0 + sum_i a_i sin(w_i t)`` (s); ``kind = DelayKind.CONSTANT`` gives ``d0``.
 
     Defaults: the paper's master-to-slave profile ``0.2 + 0.05 sin t + 0.06 sin 3t +
     0.02 sin 6t`` (the slave-to-master profile has ``w3 = 8``).
     """
 
-    kind: int = DELAY_SUM_OF_SINES
+    kind: int = DelayKind.SUM_OF_SINES
     d0: float = 0.2
     a: Tuple[float, ...] = (0.05, 0.06, 0.02)
     w: Tuple[float, ...] = (1.0, 3.0, 6.0)
 
     def derivatives(self, t: float) -> Tuple[float, float, float]:
         """``(d, d', d'')`` at time t, in s, 1 and 1/s."""
-        if self.kind == DELAY_CONSTANT:
+        if self.kind == DelayKind.CONSTANT:
             return self.d0, 0.0, 0.0
         d, dd, ddd = self.d0, 0.0, 0.0
         for ai, wi in zip(self.a, self.w):
@@ -42,7 +41,7 @@ class DelayModel:
 
     def upper_bound(self) -> float:
         """A bound D >= d(t) for all t (s), used to forget samples no longer needed."""
-        if self.kind == DELAY_CONSTANT:
+        if self.kind == DelayKind.CONSTANT:
             return self.d0
         return self.d0 + sum(abs(ai) for ai in self.a)
 

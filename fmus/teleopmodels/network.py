@@ -37,44 +37,36 @@ from math import exp, expm1, inf
 from pathlib import Path
 from typing import List, Optional, Sequence, Tuple
 
-from .delay import DELAY_CONSTANT, DelayModel
-
-NS = 1_000_000_000
-
-JITTER_NONE, JITTER_UNIFORM, JITTER_NORMAL, JITTER_GAMMA, JITTER_PARETO = range(5)
-LOSS_NONE, LOSS_BERNOULLI, LOSS_GILBERT_ELLIOTT = range(3)
-
-
-def to_ns(t: float) -> int:
-    """Seconds to the nearest integer nanosecond."""
-    return round(t * NS)
+from .delay import DelayModel
+from .kinds import DelayKind, JitterKind, LossKind
+from .timebase import nearest_tick, to_seconds
 
 
 @dataclass(frozen=True)
 class Jitter:
     """Random extra delay per packet (s); see the module doc for each kind."""
 
-    kind: int = JITTER_NONE
+    kind: int = JitterKind.NONE
     mean: float = 0.0
     scale: float = 0.0
     shape: float = 1.0
 
     def draw(self, rng: random.Random) -> float:
         kind = self.kind
-        if kind == JITTER_NONE:
+        if kind == JitterKind.NONE:
             return 0.0
-        if kind == JITTER_UNIFORM:
+        if kind == JitterKind.UNIFORM:
             return rng.uniform(0.0, self.scale)
-        if kind == JITTER_NORMAL:
+        if kind == JitterKind.NORMAL:
             if self.scale <= 0.0:
                 return max(self.mean, 0.0)
             while True:
                 j = rng.gauss(self.mean, self.scale)
                 if j >= 0.0:
                     return j
-        if kind == JITTER_GAMMA:
+        if kind == JitterKind.GAMMA:
             return rng.gammavariate(self.shape, self.scale)
-        if kind == JITTER_PARETO:
+        if kind == JitterKind.PARETO:
             return self.scale * ((1.0 - rng.random()) ** (-1.0 / self.shape) - 1.0)
         raise ValueError(f"unknown jitter kind {kind}")
 
@@ -83,7 +75,7 @@ class Jitter:
 class Loss:
     """Packet loss: none, Bernoulli, or Gilbert-Elliott (with its state)."""
 
-    kind: int = LOSS_NONE
+    kind: int = LossKind.NONE
     rate: float = 0.0
     p: float = 0.0
     r: float = 1.0
@@ -94,11 +86,11 @@ class Loss:
     def lost(self, rng: random.Random) -> bool:
         """Whether the next packet is lost (one or two draws, always the same number
         for a kind, so the stream stays aligned)."""
-        if self.kind == LOSS_NONE:
+        if self.kind == LossKind.NONE:
             return False
-        if self.kind == LOSS_BERNOULLI:
+        if self.kind == LossKind.BERNOULLI:
             return rng.random() < self.rate
-        if self.kind == LOSS_GILBERT_ELLIOTT:
+        if self.kind == LossKind.GILBERT_ELLIOTT:
             u_state, u_loss = rng.random(), rng.random()
             self.bad = (u_state >= self.r) if self.bad else (u_state < self.p)
             return u_loss < (self.loss_bad if self.bad else self.loss_good)
@@ -106,9 +98,9 @@ class Loss:
 
     def stationary_loss_rate(self) -> float:
         """The long-run fraction of packets lost."""
-        if self.kind == LOSS_BERNOULLI:
+        if self.kind == LossKind.BERNOULLI:
             return self.rate
-        if self.kind == LOSS_GILBERT_ELLIOTT:
+        if self.kind == LossKind.GILBERT_ELLIOTT:
             pi_bad = self.p / (self.p + self.r)
             return pi_bad * self.loss_bad + (1.0 - pi_bad) * self.loss_good
         return 0.0
@@ -133,8 +125,8 @@ class Trace:
                 continue
             fields = [f.strip() for f in line.split(",")]
             try:
-                s = to_ns(float(fields[0]))
-                d = None if len(fields) < 2 or fields[1] in ("", "lost") else to_ns(float(fields[1]))
+                s = nearest_tick(float(fields[0]))
+                d = None if len(fields) < 2 or fields[1] in ("", "lost") else nearest_tick(float(fields[1]))
             except ValueError:
                 raise ValueError(f"{name}, line {n}: expected 'send_time,delay', got '{line}'") from None
             if d is not None and d < 0:
@@ -172,7 +164,7 @@ def load_trace(name: str) -> Trace:
 def arrival_for_profile(model: DelayModel, send: float) -> float:
     """The arrival time ``tau`` (s) with ``tau - d(tau) = send`` (Newton; the profile's
     ``|d'| < 1`` makes it unique)."""
-    if model.kind == DELAY_CONSTANT:
+    if model.kind == DelayKind.CONSTANT:
         return send + model.d0
     tau = send + model.derivatives(send)[0]
     for _ in range(50):
@@ -207,11 +199,11 @@ class DelayEstimator:
     last_ns: int = 0
 
     def update(self, tau_ns: int, d_ns: int) -> None:
-        d, T = d_ns / NS, self.filter_time
+        d, T = to_seconds(d_ns), self.filter_time
         if self.d_f is None:  # the first packet: nothing to differentiate yet
             self.d_f, self.last_ns = d, tau_ns
             return
-        dt = (tau_ns - self.last_ns) / NS
+        dt = to_seconds(tau_ns - self.last_ns)
         self.last_ns = tau_ns
         g = -expm1(-dt / T) / dt if dt > 0.0 else 1.0 / T
         self.rate = g * (d - self.d_f)
@@ -251,8 +243,8 @@ class PacketLink:
             if base is None:
                 return None
         else:
-            base = to_ns(arrival_for_profile(self.profile, send_ns / NS)) - send_ns
-        return None if lost else base + to_ns(jitter)
+            base = nearest_tick(arrival_for_profile(self.profile, to_seconds(send_ns))) - send_ns
+        return None if lost else base + nearest_tick(jitter)
 
     def send(self, send_ns: int, value: Sequence[float]) -> None:
         self.sent += 1
@@ -286,8 +278,8 @@ def synthetic_trace(seed: int = 2026, duration: float = 30.0, period: float = 0.
     bad to good 0.25 per packet, 60 % lost in the bad state: bursts of about 4
     packets, 0.5 % lost overall). Delays are written to the microsecond."""
     rng = random.Random(seed)
-    loss = Loss(LOSS_GILBERT_ELLIOTT, p=0.002, r=0.25, loss_good=0.0, loss_bad=0.6)
-    jitter = Jitter(JITTER_GAMMA, scale=0.002, shape=2.0)
+    loss = Loss(LossKind.GILBERT_ELLIOTT, p=0.002, r=0.25, loss_good=0.0, loss_bad=0.6)
+    jitter = Jitter(JitterKind.GAMMA, scale=0.002, shape=2.0)
     a = exp(-period / 2.0)
     wander, sigma = 0.0, 0.02
     lines = ["send_time,delay"]

@@ -1,4 +1,5 @@
-"""PNG figures of a teleoperation run, one per figure 2-9 of the paper."""
+"""PNG figures of a teleoperation run, one per figure 2-9 of the paper, drawn from
+the recorded rows of the outputs :func:`columns` names."""
 from __future__ import annotations
 
 import io
@@ -11,7 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .observers import write_atomically  # noqa: E402
+from ..files import write_atomically  # noqa: E402
 
 
 def save_png(fig, path: Path) -> None:
@@ -20,6 +21,19 @@ def save_png(fig, path: Path) -> None:
     fig.savefig(buf, format="png", dpi=110, metadata={"Software": None})
     plt.close(fig)
     write_atomically(path, buf.getvalue())
+
+
+def columns(analysis: dict) -> list[str]:
+    """The outputs (``instance.variable``) the figures plot."""
+    m, s = analysis["master"], analysis["slave"]
+    names = [f"{s['channel']}.delay", f"{m['channel']}.delay"]
+    if analysis.get("operator"):
+        names += [f"{analysis['operator']}.F[1]", f"{analysis['operator']}.F[2]"]
+    for side in (m, s):
+        names += [f"{side['plant']}.q[{j}]" for j in (1, 2)]
+    for side in (m, s):
+        names += [f"{side['controller']}.{v}" for v in ("e[1]", "e[2]", "W_norm", "omega_hat", "tau[1]", "tau[2]")]
+    return names
 
 
 def write_figures(out: Path, analysis: dict, t: np.ndarray, data: np.ndarray,

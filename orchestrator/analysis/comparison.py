@@ -25,7 +25,7 @@ import numpy as np
 from tabulate import tabulate
 
 from .figures import plt, save_png
-from .observers import write_atomically
+from ..files import write_atomically
 
 
 def _joints(metrics: dict) -> list[dict]:

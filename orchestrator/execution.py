@@ -1,0 +1,79 @@
+"""An execution: a system's FMU instances alive, bound to the value layout.
+
+Entering an :class:`Execution` unzips each FMU file once into a private temporary
+folder, instantiates every instance (``fmi2Instantiate``, ``fmi2SetupExperiment``
+with the experiment's start and stop time), sets its start values, and binds its
+connected inputs and read outputs to preallocated buffers: the outputs to the
+instance's slice of the value vector. Leaving it frees every instance that did not
+fail (see :class:`~orchestrator.slave.Slave`) and removes the folder, also after an
+error or an interrupt.
+"""
+from __future__ import annotations
+
+import logging
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from fmpy import extract
+
+from teleopmodels.timebase import to_seconds
+
+from .layout import ValueLayout
+from .scenario import System
+from .slave import Slave
+
+LOG = logging.getLogger("orchestrator")
+
+
+class Execution:
+    """The live instances of ``system`` (``slaves``, by instance name), ``values`` (the
+    value vector of ``layout``) and each instance's input buffer with its source
+    indices (``fills``)."""
+
+    def __init__(self, system: System, layout: ValueLayout) -> None:
+        self.system, self.layout = system, layout
+        self.values = np.zeros(len(layout.columns))
+        self.slaves: dict[str, Slave] = {}
+        self.fills: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self._workdir: Path | None = None
+
+    def __enter__(self) -> "Execution":
+        self._workdir = Path(tempfile.mkdtemp(prefix="teleop_run_"))
+        try:
+            self._instantiate()
+        except BaseException:
+            self.__exit__(None, None, None)
+            raise
+        return self
+
+    def _instantiate(self) -> None:
+        ex, layout = self.system.experiment, self.layout
+        unzipped: dict[Path, Path] = {}
+        for name, inst in self.system.instances.items():
+            if inst.fmu not in unzipped:
+                target = self._workdir / f"{len(unzipped)}_{inst.fmu.stem}"
+                unzipped[inst.fmu] = Path(extract(str(inst.fmu), str(target)))
+            slave = Slave(name, inst.md, unzipped[inst.fmu])
+            self.slaves[name] = slave
+            slave.instantiate(to_seconds(ex.start), to_seconds(ex.stop))
+            slave.set_parameters(inst.parameters)
+            input_names, sources = layout.fills[name]
+            inputs = np.zeros(len(input_names))
+            out_names, offset = layout.reads[name], layout.offsets[name]
+            slave.bind([inst.variables[v].valueReference for v in input_names], inputs,
+                       [inst.variables[v].valueReference for v in out_names],
+                       self.values[offset:offset + len(out_names)])
+            self.fills[name] = (inputs, sources)
+
+    def __exit__(self, *exc) -> None:
+        for s in self.slaves.values():
+            try:
+                s.free()
+            except Exception:  # noqa: BLE001 - freeing after a failure must not mask it
+                LOG.debug("could not free %s", s.name, exc_info=True)
+        self.slaves = {}
+        if self._workdir is not None:
+            shutil.rmtree(self._workdir, ignore_errors=True)
+            self._workdir = None

@@ -1,0 +1,55 @@
+"""Writing result and build files atomically.
+
+Every file the orchestrator writes goes through a temporary file in the target's
+folder (created with ``O_EXCL``, so never through a symlink planted there) and an
+``os.replace`` onto the target (which replaces a symlink at that name rather than
+writing through it): a reader sees the old file or the whole new one, never a half
+written one. Files get the ordinary mode ``0666`` less the umask (``0644`` under the
+usual umask), not ``mkstemp``'s ``0600``.
+"""
+from __future__ import annotations
+
+import os
+import tempfile
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Iterator
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+@contextmanager
+def replacing(path: Path) -> Iterator[Path]:
+    """A temporary path beside ``path`` to write to; on a clean exit it replaces
+    ``path``, on an exception it is removed and ``path`` is untouched."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)
+    try:
+        os.fchmod(fd, 0o666 & ~_umask())
+        os.close(fd)
+        yield Path(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.lexists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_atomically(path: Path, data: str | bytes) -> None:
+    """Write ``data`` (text is UTF-8) to ``path`` atomically."""
+    with replacing(path) as tmp:
+        tmp.write_bytes(data.encode() if isinstance(data, str) else data)
+
+
+def create_streamed(path: Path):
+    """A new, empty file at ``path`` opened for appending bytes, for a file that grows
+    while a run goes (a time series): made under a temporary name and moved onto
+    ``path`` at once, so it replaces an old file or symlink there and never writes
+    through one. The caller writes whole records and closes it."""
+    with replacing(path) as tmp:
+        f = open(tmp, "ab")  # noqa: SIM115 - handed to the caller, who closes it
+    return f

@@ -1,0 +1,70 @@
+"""Provenance of a run: ``run.json``, what produced it and how it ended.
+
+Written when the run starts (``status: running``) and again when it ends, with
+``status`` ``complete``, ``failed`` or ``interrupted``, the error if any, the steps
+taken, the simulation time reached and the wall time.
+"""
+from __future__ import annotations
+
+import hashlib
+import platform
+import sys
+import zipfile
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+
+from .scenario import System
+
+PACKAGES = ("fmpy", "pythonfmu", "numpy", "scipy", "matplotlib", "pyarrow", "jsonschema", "rich", "tabulate")
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _model_sources_hash(fmu: Path) -> str:
+    """SHA-256 of the FMU's content except its modelDescription.xml (whose GUID and
+    date change on every pythonfmu build): equal hashes mean the same model code."""
+    h = hashlib.sha256()
+    with zipfile.ZipFile(fmu) as z:
+        for name in sorted(z.namelist()):
+            if name != "modelDescription.xml":
+                h.update(name.encode() + b"\0" + z.read(name))
+    return h.hexdigest()
+
+
+def provenance(system: System, argv: list[str]) -> dict:
+    """What produces a run: scenario and FMU hashes, versions, platform, command line;
+    its ``status`` is ``running`` until :func:`ended` says how it ended."""
+    fmus = {}
+    for inst in system.instances.values():
+        fmus.setdefault(str(inst.fmu), {"model": inst.md.modelName, "guid": inst.md.guid,
+                                        "sha256": _sha256(inst.fmu), "content_sha256": _model_sources_hash(inst.fmu),
+                                        "instances": []})["instances"].append(inst.name)
+    versions = {}
+    for p in PACKAGES:
+        try:
+            versions[p] = version(p)
+        except PackageNotFoundError:
+            versions[p] = None
+    return {
+        "scenario": {"file": str(system.file), "sha256": _sha256(system.file)},
+        "fmus": list(fmus.values()),
+        "packages": versions,
+        "python": sys.version,
+        "platform": platform.platform(),
+        "machine": platform.machine(),
+        "command": argv,
+        "status": "running",
+    }
+
+
+def ended(record: dict, status: str, steps: int, reached: float, wall_time: float,
+          error: BaseException | None = None) -> dict:
+    """``record`` with how the run ended: ``status`` (``complete``, ``failed`` or
+    ``interrupted``), the steps taken, the simulation time reached (s), the wall time
+    (s) and the error's message."""
+    out = {**record, "status": status, "steps": steps, "time_reached": reached, "wall_time_s": wall_time}
+    if error is not None:
+        out["error"] = f"{type(error).__name__}: {error}"
+    return out

@@ -1,0 +1,47 @@
+"""``csv``: ``timeseries.csv``, streamed as the run goes.
+
+A header ``time,<instance.variable>,...`` and one line per recorded point: the time
+in seconds and every value, each number in Python's shortest round-trip form
+(``repr``), so the text reads back to the same doubles. Lines are appended at every
+flush: a run that is killed leaves every row up to its last flush.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from teleopmodels.timebase import to_seconds
+
+from ..files import create_streamed
+from . import Column
+
+
+class CsvWriter:
+    format = "csv"
+    file_name = "timeseries.csv"
+    summary = "time (s) and every recorded output, shortest round-trip text; streamed, so a killed run keeps its rows"
+
+    def __init__(self, folder: Path) -> None:
+        self.path = folder / self.file_name
+        self._file = None
+
+    def open(self, columns: Sequence[Column], metadata: Mapping[str, str]) -> None:
+        self._file = create_streamed(self.path)
+        self._file.write((",".join(["time"] + [c.name for c in columns]) + "\n").encode())
+
+    def write(self, ticks: np.ndarray, values: np.ndarray) -> None:
+        rows = np.column_stack([to_seconds(ticks), values]).tolist()
+        self._file.write("".join(",".join(map(repr, row)) + "\n" for row in rows).encode())
+
+    def flush(self) -> None:
+        self._file.flush()
+
+    def close(self, complete: bool) -> None:
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+
+WRITER = CsvWriter
