@@ -18,9 +18,9 @@ from .analysis import comparison
 from .build import BuildError
 from .files import write_atomically
 from .run import RESULTS, load_system, run_scenario, simulate
-from .scenario import ScenarioError
+from .scenario import ScenarioError, with_overrides
 from .slave import SlaveError
-from .study import load_study, run_study
+from .study import load_study, run_study, variant_system
 
 
 def _experiment_args(p: argparse.ArgumentParser, stop: bool = True, scheme: bool = True) -> None:
@@ -41,15 +41,19 @@ def _formats(text: str) -> list[str]:
     return names
 
 
+def _recording_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--record-interval", type=float, metavar="SECONDS",
+                   help="record every SECONDS instead of every communication point (metrics stay at full rate)")
+    p.add_argument("--format", type=_formats, metavar="LIST",
+                   help=f"result formats, comma-separated, from {', '.join(writers.FORMATS)} (default: the scenario's, else csv)")
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m orchestrator", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run a scenario and write results/<scenario>/")
     _experiment_args(run)
-    run.add_argument("--record-interval", type=float, metavar="SECONDS",
-                     help="record every SECONDS instead of every communication point (metrics stay at full rate)")
-    run.add_argument("--format", type=_formats, metavar="LIST",
-                     help=f"result formats, comma-separated, from {', '.join(writers.FORMATS)} (default: the scenario's, else csv)")
+    _recording_args(run)
     run.add_argument("--out", type=Path, help="results folder (default results/<scenario name>)")
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     run.add_argument("--quiet", action="store_true", help="no progress bar, no summary table")
@@ -57,6 +61,7 @@ def _parser() -> argparse.ArgumentParser:
     cmp.add_argument("study", type=Path, help="study JSON file (a base scenario and its variants)")
     cmp.add_argument("--stop", type=float, help="override the stop time of every variant (s)")
     cmp.add_argument("--step", type=float, help="override the nominal communication step of every variant (s)")
+    _recording_args(cmp)
     cmp.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
                      help="parallel processes (default: the number of cores; 1 runs here, one after the other)")
     cmp.add_argument("--out", type=Path, help="results folder (default results/<study name>)")
@@ -112,12 +117,15 @@ def _compare(args, console: Console) -> Path:
     from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeElapsedColumn
 
     study = load_study(args.study)
+    overrides = {"stop": args.stop, "step": args.step, "record_interval": args.record_interval, "formats": args.format}
+    first = next(iter(study.variants.values()))
+    with_overrides(variant_system(study, first), **overrides)  # a bad option fails here, not in every worker
     out = args.out or RESULTS / args.study.stem
     labels = {name: v.label for name, v in study.variants.items()}
     with Progress(TextColumn("{task.description:<12}"), BarColumn(), TaskProgressColumn(), TimeElapsedColumn(),
                   console=console, disable=not console.is_terminal) as bars:
         tasks = {name: bars.add_task(name, total=1.0) for name in study.variants}
-        results = run_study(study, out, max(1, args.jobs), args.stop, args.step,
+        results = run_study(study, out, max(1, args.jobs), overrides,
                             report=lambda name, fraction: bars.update(tasks[name], completed=fraction))
     title = study.description or study.file.stem
     rows, skipped = comparison.write_comparison(out, title, labels, study.figures, results)

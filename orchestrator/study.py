@@ -4,8 +4,8 @@ A study file (checked against ``study.schema.json``) names a base scenario and i
 variants. A variant changes instances of the base: an entry with ``fmu`` replaces
 the instance (so a controller FMU swaps for another with the same interface), an
 entry without it updates the instance's parameters; its ``experiment`` entries
-replace the base's. A study-level ``recording`` replaces the base's for every
-variant. Every variant is validated as
+replace the base's. A study-level ``recording`` replaces the entries of the base's that it
+gives, for every variant. Every variant is validated as
 a scenario before anything runs; an error names the study file and the JSON path
 of the variant at fault.
 
@@ -22,7 +22,7 @@ import queue as queue_module
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
@@ -103,7 +103,7 @@ def read_study(file: Path | str) -> Study:
     if "analysis" not in base_doc:
         raise ScenarioError(file, "$.base", f"{doc['base']} has no analysis section: a study compares metrics")
     if "recording" in doc:
-        base_doc["recording"] = doc["recording"]
+        base_doc["recording"] = {**base_doc.get("recording", {}), **doc["recording"]}
     variants = {name: Variant(name, spec.get("label", name), _apply(file, base_doc, name, spec),
                               frozenset(spec.get("instances", {})))
                 for name, spec in doc["variants"].items()}
@@ -130,7 +130,7 @@ def variant_system(study: Study, variant: Variant) -> System:
                             f"on the base {study.base.name}, {exc.path}: {exc.message}") from None
 
 
-def run_variant(study_file: Path, name: str, out: Path, stop: float | None, step: float | None,
+def run_variant(study_file: Path, name: str, out: Path, overrides: Mapping[str, Any],
                 report: Report | multiprocessing.Queue | None = None) -> VariantResult:
     """Run one variant into ``out/<name>/``; a process worker's entry point, so it
     rereads the study (validated by the parent: only this variant is loaded here) and
@@ -139,7 +139,7 @@ def run_variant(study_file: Path, name: str, out: Path, stop: float | None, step
         report = _queue_reporter(report)
     try:
         study = read_study(study_file)
-        system = with_overrides(variant_system(study, study.variants[name]), stop, step)
+        system = with_overrides(variant_system(study, study.variants[name]), **overrides)
         keys = [(side, signal, j) for side in SIDES for signal in ("e", "tau") for j in JOINTS]
         recorder, table = table_recorder(system, [f"{system.analysis[side]['controller']}.{signal}[{j}]"
                                                   for side, signal, j in keys])
@@ -162,7 +162,7 @@ def _queue_reporter(q) -> Report:
     return lambda name, fraction: q.put((name, fraction))
 
 
-def run_study(study: Study, out: Path, jobs: int, stop: float | None = None, step: float | None = None,
+def run_study(study: Study, out: Path, jobs: int, overrides: Mapping[str, Any] | None = None,
               report: Report | None = None) -> dict[str, VariantResult]:
     """Run every variant (``jobs`` processes at most; 1 runs them here, one after
     the other) and return the results in the study's order."""
@@ -171,12 +171,12 @@ def run_study(study: Study, out: Path, jobs: int, stop: float | None = None, ste
     results: dict[str, VariantResult] = {}
     if jobs <= 1:
         for name in names:
-            results[name] = run_variant(study.file, name, out, stop, step, report)
+            results[name] = run_variant(study.file, name, out, overrides or {}, report)
         return results
     ctx = multiprocessing.get_context("spawn")
     with ctx.Manager() as manager, ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
         q = manager.Queue()
-        pending = {pool.submit(run_variant, study.file, name, out, stop, step, q if report else None)
+        pending = {pool.submit(run_variant, study.file, name, out, overrides or {}, q if report else None)
                    for name in names}
         while pending:
             done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)

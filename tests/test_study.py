@@ -11,7 +11,8 @@ import pytest
 
 from conftest import SCENARIOS
 from orchestrator.cli import main
-from orchestrator.run import simulate, with_overrides
+from orchestrator.run import simulate
+from orchestrator.scenario import with_overrides
 from orchestrator.scenario import ScenarioError
 from orchestrator.study import load_study, variant_system
 from teleopmodels.delay import DelayModel

@@ -35,6 +35,7 @@ class Recorder:
         self._ticks = np.empty(BLOCK, np.int64)
         self._rows = np.empty((BLOCK, len(columns)))
         self._n = 0
+        self._steps = 0
         self._next = start  # the next grid instant to record at
         self._flushed = time.monotonic()
 
@@ -45,15 +46,19 @@ class Recorder:
         self.on_step(ticks, values)
 
     def on_step(self, ticks: int, values: np.ndarray) -> None:
-        if ticks < self._next and ticks != self._stop:
-            return
-        if self._interval is not None:
-            self._next = self._start + ((ticks - self._start) // self._interval + 1) * self._interval
-        n = self._n
-        self._ticks[n] = ticks
-        values.take(self._pick, out=self._rows[n], mode="clip")
-        self._n = n + 1
-        if self._n == BLOCK or time.monotonic() - self._flushed >= FLUSH_SECONDS:
+        if ticks >= self._next or ticks == self._stop:
+            if self._interval is not None:
+                self._next = self._start + ((ticks - self._start) // self._interval + 1) * self._interval
+            n = self._n
+            self._ticks[n] = ticks
+            values.take(self._pick, out=self._rows[n], mode="clip")
+            self._n = n + 1
+            if self._n == BLOCK:
+                self._flush()
+                return
+        self._steps += 1
+        # the wall clock is read every 64 steps: a row waits at most a second and 64 steps
+        if not self._steps & 63 and self._n and time.monotonic() - self._flushed >= FLUSH_SECONDS:
             self._flush()
 
     def _flush(self) -> None:

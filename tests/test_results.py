@@ -1,0 +1,172 @@
+"""What a run writes: the three result formats hold the same bits, the recording
+interval, metrics that do not depend on it, and results that survive a signal."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+from scipy.io import loadmat
+
+from conftest import PROJECT, SCENARIOS
+from orchestrator.run import load_system, run_scenario, simulate
+from orchestrator.writers.mat_writer import matlab_name
+
+PAPER = SCENARIOS / "paper.json"
+
+
+def _csv(path) -> tuple[list[str], np.ndarray]:
+    """Header and values of a timeseries.csv, each number parsed from its text."""
+    lines = path.read_text().splitlines()
+    return lines[0].split(","), np.array([[float(x) for x in line.split(",")] for line in lines[1:]])
+
+
+def _same_bits(a: np.ndarray, b: np.ndarray) -> bool:
+    a, b = np.ascontiguousarray(a, np.float64), np.ascontiguousarray(b, np.float64)
+    return a.shape == b.shape and np.array_equal(a.view(np.int64), b.view(np.int64))
+
+
+@pytest.fixture(scope="module")
+def three_formats(tmp_path_factory, fmus):
+    out = tmp_path_factory.mktemp("formats")
+    system = load_system(PAPER, stop=2.0, formats=["csv", "parquet", "mat"])
+    run_scenario(system, out, figures_on=False, quiet=True)
+    return system, out
+
+
+def test_csv_parquet_and_mat_hold_the_same_numbers_to_the_bit(three_formats):
+    system, out = three_formats
+    header, csv = _csv(out / "timeseries.csv")
+    names = system.recording.columns
+    assert header == ["time"] + names and csv.shape == (2001, 1 + len(names))
+
+    by_pandas = pd.read_parquet(out / "timeseries.parquet")
+    by_arrow = pq.read_table(out / "timeseries.parquet")
+    assert list(by_pandas.columns) == ["ticks", "time"] + names
+    assert by_pandas["ticks"].dtype == np.int64
+    np.testing.assert_array_equal(by_pandas["ticks"].to_numpy(), np.arange(2001) * 1_000_000)
+    assert _same_bits(by_pandas[["time"] + names].to_numpy(), csv)
+    assert _same_bits(np.column_stack([by_arrow.column(c).to_numpy() for c in ["time"] + names]), csv)
+
+    mat = loadmat(out / "timeseries.mat", squeeze_me=False)
+    signals, mat_names = mat["signals"][0, 0], mat["names"][0, 0]
+    fields = signals.dtype.names
+    assert [str(mat_names[f][0]) for f in fields] == names  # each field knows its FMI name, in order
+    assert _same_bits(np.column_stack([mat["time"][:, 0]] + [signals[f][:, 0] for f in fields]), csv)
+    np.testing.assert_array_equal(mat["ticks"][:, 0], by_pandas["ticks"].to_numpy())
+    assert json.loads(str(mat["run"][0]))["scenario"]["file"] == str(PAPER)
+
+
+def test_the_parquet_schema_carries_units_descriptions_and_provenance(three_formats):
+    _, out = three_formats
+    schema = pq.read_schema(out / "timeseries.parquet")
+    meta = {f.name: {k.decode(): v.decode() for k, v in f.metadata.items()} for f in schema}
+    assert meta["ticks"]["unit"] == "ns" and meta["time"]["unit"] == "s"
+    assert meta["master_plant.q[1]"] == {"unit": "rad", "description": meta["master_plant.q[1]"]["description"],
+                                         "causality": "output"}
+    assert meta["master_ctrl.tau[1]"] == {"unit": "N.m", "description": "control torque, joint 1", "causality": "output"}
+    assert meta["channel_ms.delay"]["unit"] == "s" and meta["master_plant.q[1]"]["description"]
+    run = json.loads(schema.metadata[b"run.json"])
+    assert run["scenario"]["file"] == str(PAPER) and run["fmus"]
+    assert not (out / "timeseries.parquet.parts").exists()  # the parts became row groups
+
+
+def test_matlab_names_are_valid_and_unique():
+    taken: set[str] = set()
+    got = [matlab_name(n, taken) for n in ("master_plant.q[1]", "master_plant_q[1]", "_x.y", "3d.z", "a" * 80,
+                                           "a" * 80)]
+    assert got[:4] == ["master_plant_q_1", "master_plant_q_1_2", "x_y", "x3d_z"]
+    assert len(got[4]) == 63 and len(got[5]) == 63 and got[4] != got[5]
+    assert all(n[0].isalpha() and n.replace("_", "").isalnum() for n in got)
+
+
+def test_the_recording_interval_keeps_the_grid_and_the_stop_time(tmp_path, fmus):
+    # 0.7 s from a 1 ms grid over 2.05 s: 0, 0.7, 1.4 and the stop time 2.05
+    _, table = simulate(load_system(PAPER, stop=2.05, record_interval=0.7))
+    np.testing.assert_array_equal(table.ticks(), [0, 700_000_000, 1_400_000_000, 2_050_000_000])
+    _, every = simulate(load_system(PAPER, stop=2.05))
+    t, data = every.table()
+    _, thin = table.table()
+    assert _same_bits(thin, data[np.isin(t, [0.0, 0.7, 1.4, 2.05])])  # the same rows, not resampled
+
+
+def test_metrics_do_not_depend_on_the_recording_interval(tmp_path, fmus):
+    for name, interval in (("every", None), ("thin", 0.01)):
+        run_scenario(load_system(PAPER, record_interval=interval), tmp_path / name, figures_on=False, quiet=True)
+    every, thin = ((tmp_path / n / "metrics.json").read_bytes() for n in ("every", "thin"))
+    assert every == thin  # to the last digit
+    rows = [len((tmp_path / n / "timeseries.csv").read_text().splitlines()) for n in ("every", "thin")]
+    assert rows == [30002, 3002]
+
+
+def test_metrics_agree_with_a_recomputation_from_the_time_series(tmp_path, fmus):
+    run_scenario(load_system(PAPER, stop=3.0), tmp_path, figures_on=False, quiet=True)
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    header, rows = _csv(tmp_path / "timeseries.csv")
+    t, col = rows[:, 0], {c: rows[:, i] for i, c in enumerate(header)}
+    joint = metrics["sides"]["master"]["joints"]["joint2"]
+    e, tau = col["master_ctrl.e[2]"], col["master_ctrl.tau[2]"]
+    assert joint["rms_error"]["0-3"] == pytest.approx(np.sqrt(np.trapezoid(e * e, t) / 3.0), rel=1e-13)
+    assert joint["rms_torque"] == pytest.approx(np.sqrt(np.trapezoid(tau * tau, t) / 3.0), rel=1e-13)
+    assert joint["peak_torque"] == np.abs(tau).max()
+    assert joint["torque_total_variation"] == pytest.approx(np.abs(np.diff(tau)).sum(), rel=1e-13)
+    above = np.flatnonzero(np.abs(e) >= 0.01)
+    assert joint["settling_time"] == (None if above[-1] == len(t) - 1 else t[above[-1] + 1])
+    assert joint["reaching_time"] == t[np.flatnonzero(np.abs(e) < 0.01)[0]]
+    assert metrics["sides"]["slave"]["final_omega_hat"] == col["slave_ctrl.omega_hat"][-1]
+
+
+def _run_until_rows(out, rows: int, env: dict) -> subprocess.Popen:
+    """The paper scenario in a subprocess, once its CSV holds at least ``rows`` rows."""
+    proc = subprocess.Popen([sys.executable, "-m", "orchestrator", "run", str(PAPER), "--out", str(out),
+                             "--quiet", "--no-figures", "--format", "csv,parquet"],
+                            cwd=PROJECT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    csv = out / "timeseries.csv"
+    while time.monotonic() < deadline and proc.poll() is None:
+        if csv.is_file() and csv.read_bytes().count(b"\n") > rows:
+            return proc
+        time.sleep(0.05)
+    proc.kill()
+    pytest.fail(f"the run did not record {rows} rows: {proc.communicate()}")
+
+
+@pytest.fixture(scope="module")
+def complete_csv(tmp_path_factory, fmus):
+    out = tmp_path_factory.mktemp("complete")
+    run_scenario(load_system(PAPER), out, figures_on=False, quiet=True)
+    return (out / "timeseries.csv").read_bytes()
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
+def test_a_killed_run_leaves_the_rows_up_to_its_last_flush(tmp_path, complete_csv, sig):
+    out, tmp = tmp_path / "out", tmp_path / "tmp"
+    tmp.mkdir()
+    proc = _run_until_rows(out, 5000, {**os.environ, "TMPDIR": str(tmp)})
+    proc.send_signal(sig)
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == (130 if sig == signal.SIGTERM else -signal.SIGKILL), stderr
+
+    text = (out / "timeseries.csv").read_bytes()
+    assert text.endswith(b"\n") and 5000 < text.count(b"\n") < 30002  # whole rows, not the whole run
+    assert complete_csv.startswith(text)  # every row as the complete run has it
+    header, rows = _csv(out / "timeseries.csv")
+    parquet_dir = out / "timeseries.parquet" if sig == signal.SIGTERM else out / "timeseries.parquet.parts"
+    table = pd.read_parquet(parquet_dir)
+    assert 0 < len(table) <= len(rows) and _same_bits(table[header].to_numpy(), rows[:len(table)])
+    run = json.loads((out / "run.json").read_text())
+    if sig == signal.SIGTERM:  # stopped after its step: every file closed, no temporary folder left
+        assert len(table) == len(rows) and run["status"] == "interrupted"
+        assert run["time_reached"] == rows[-1, 0] and run["steps"] == len(rows) - 1
+        assert "interrupted at t = " in stderr.decode()
+        assert json.loads((out / "metrics.json").read_text())["time_span"] == [0.0, rows[-1, 0]]
+        assert not list(tmp.iterdir())
+    else:
+        assert run["status"] == "running"  # it never got to say how it ended
