@@ -108,7 +108,7 @@ def test_runs_are_bit_for_bit_repeatable(tmp_path, fmus):
     a, b = (tmp_path / "a" / "timeseries.csv").read_bytes(), (tmp_path / "b" / "timeseries.csv").read_bytes()
     assert len(a) > 10_000 and a == b
     header = a.split(b"\n", 1)[0].decode().split(",")
-    assert header[0] == "time" and "master_ctrl.tau[1]" in header and len(header) == 1 + 61  # every Real output
+    assert header[0] == "time" and "master_ctrl.tau[1]" in header and len(header) == 1 + 63  # every Real output
 
 
 def test_failure_names_instance_call_and_time_and_keeps_results(tmp_path, fmus):

@@ -22,7 +22,7 @@ CONTRACT = {
                                                                   ("dqr", "rad/s"), ("ddqr", "rad/s2")) for j in (1, 2)},
                                   "delay": "s", "delay_rate": None, "delay_accel": "1/s"},
                        "outputs": {**{f"{n}[{j}]": u for n, u in (("tau", "N.m"), ("e", "rad"), ("s", "rad/s"))
-                                      for j in (1, 2)}, "W_norm": None, "omega_hat": "N.m"}},
+                                      for j in (1, 2)}, "W_norm": None, "omega_hat": "N.m", "next_event_time": "s"}},
     "Operator": {"inputs": {}, "outputs": {"F[1]": "N", "F[2]": "N", "next_event_time": "s"}},
     "Environment": {"inputs": {"q[1]": "rad", "q[2]": "rad", "dq[1]": "rad/s", "dq[2]": "rad/s"},
                     "outputs": {"F[1]": "N", "F[2]": "N"}},

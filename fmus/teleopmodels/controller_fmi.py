@@ -9,19 +9,29 @@ and an output that a law does not have stays 0 (documented per FMU).
   ``ddqr`` ``[1..2]`` (rad, rad/s, rad/s2) of the remote arm as received; ``delay``,
   ``delay_rate``, ``delay_accel`` (s, 1, 1/s) of the received signal;
 * outputs: ``tau[1..2]`` (N.m), ``e[1..2] = q - qr`` (rad), ``s[1..2]`` (the sliding
-  variable), ``W_norm`` (Frobenius norm of W_hat), ``omega_hat`` (N.m).
+  variable), ``W_norm`` (Frobenius norm of W_hat), ``omega_hat`` (N.m), and
+  ``next_event_time`` (s), the next sample instant;
+* the parameter ``sample_period`` (s).
 
-Controllers are sampled with direct feedthrough: the law is evaluated at each
-communication point from the inputs as set, its torque held over the step, and
-the internal states advanced over the step by explicit Euler.
+Controllers are sampled with direct feedthrough: the law is evaluated at each sample
+instant from the inputs as set there, its outputs held until the next sample, and the
+internal states advanced over every step by explicit Euler with the sample held. With
+``sample_period = 0`` (the default) every communication point is a sample instant.
+With ``sample_period = P > 0`` the samples are at ``start + k P``, exactly, in integer
+ticks (a digital controller at 1/P Hz over a plant integrated at the host's finer
+step); the next one is announced as ``next_event_time`` so that a host that steps to
+events (this project's master) lands on it. A host that steps past an instant has the
+sample taken at the first communication point at or after it.
 """
 from __future__ import annotations
 
+from math import inf
 from typing import Sequence
 
 from .fmi import FmuFace
 from .pd import PdGains, pd_law
 from .sliding import Estimates, LawOutput, RbfNetwork, ReachingGains
+from .timebase import nearest_tick, to_seconds
 
 _INPUTS = (("q", "rad", "local joint position"), ("dq", "rad/s", "local joint velocity"),
            ("qr", "rad", "remote joint position, delayed"), ("dqr", "rad/s", "remote joint velocity, delayed"),
@@ -51,6 +61,32 @@ class ControllerFace(FmuFace):
                 self.output(f"{name}[{i}]", unit, f"{what}, joint {i}")
         self.output("W_norm", None, "Frobenius norm of W_hat")
         self.output("omega_hat", "N.m", "estimated uncertainty bound")
+        self.parameter("sample_period", 0.0, "s",
+                       "time between two samples of the law, outputs held in between (0: every communication point)")
+        self.output("next_event_time", "s", "next sample instant (inf: every communication point)", discrete=True)
+        self.next_event_time = inf
+        self._period_ns = 0
+
+    def start_sampling(self) -> None:
+        """Take the start time as the first sample instant (call from ``initialize``)."""
+        if not self.sample_period >= 0.0:
+            raise ValueError(f"sample_period must be 0 or positive, got {self.sample_period}")
+        self._period_ns = nearest_tick(self.sample_period)
+        self._first_ns = nearest_tick(self.start_time)
+        self._next_ns = self._first_ns + self._period_ns
+        self.next_event_time = to_seconds(self._next_ns) if self._period_ns else inf
+
+    def sample_due(self, t_end: float) -> bool:
+        """Whether the law is sampled at the end ``t_end`` (s) of a step; if so, the
+        next instant after it becomes ``next_event_time``."""
+        if not self._period_ns:
+            return True
+        now = nearest_tick(t_end)
+        if now < self._next_ns:
+            return False
+        self._next_ns = self._first_ns + ((now - self._first_ns) // self._period_ns + 1) * self._period_ns
+        self.next_event_time = to_seconds(self._next_ns)
+        return True
 
     def gain_pair(self, name: str, default: Sequence[float], unit: str | None, what: str) -> None:
         """Declare the parameters ``name[1]``, ``name[2]``."""
@@ -120,6 +156,7 @@ class SlidingModeFace(ControllerFace):
         self.net = RbfNetwork(self.rbf_nodes, self.rbf_c0, self.rbf_dc, self.rbf_b)
         self.est = Estimates(W=[[0.0, 0.0] for _ in range(self.rbf_nodes)])
         self.configure(self.reach)
+        self.start_sampling()
         self._evaluate()
 
     def _evaluate(self) -> None:
@@ -128,7 +165,8 @@ class SlidingModeFace(ControllerFace):
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         self.advance(step_size)
-        self._evaluate()
+        if self.sample_due(current_time + step_size):
+            self._evaluate()
         return True
 
 
@@ -155,6 +193,7 @@ class PdFace(ControllerFace):
         v = self.vector
         self.gains = PdGains(K=tuple(v("K", 2)), D=tuple(v("D", 2)) if self.with_d else (0.0, 0.0),
                              B=tuple(v("B", 2)), z_nom=tuple(v("z_nom", 5)), g=self.g)
+        self.start_sampling()
         self._evaluate()
 
     def _evaluate(self) -> None:
@@ -164,5 +203,6 @@ class PdFace(ControllerFace):
         self.e_1, self.e_2 = e
 
     def do_step(self, current_time: float, step_size: float) -> bool:
-        self._evaluate()
+        if self.sample_due(current_time + step_size):
+            self._evaluate()
         return True
