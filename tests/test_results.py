@@ -106,21 +106,63 @@ def test_metrics_do_not_depend_on_the_recording_interval(tmp_path, fmus):
     assert rows == [30002, 3002]
 
 
+def _settling(t: np.ndarray, x: np.ndarray, threshold: float) -> float | None:
+    """The first time after which |x| stays below ``threshold`` to the end of ``x``."""
+    above = np.flatnonzero(np.abs(x) >= threshold)
+    if not len(above):
+        return float(t[0])
+    return None if above[-1] == len(t) - 1 else float(t[above[-1] + 1])
+
+
 def test_metrics_agree_with_a_recomputation_from_the_time_series(tmp_path, fmus):
-    run_scenario(load_system(PAPER, stop=3.0), tmp_path, figures_on=False, quiet=True)
+    # 13 s: the quiet window 2-10 s, the force window 10-12 s, the late window 8-13 s
+    run_scenario(load_system(PAPER, stop=13.0), tmp_path, figures_on=False, quiet=True)
     metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["quiet_windows"] == [[2.0, 10.0]] and metrics["late_window"] == [8.0, 13.0]
     header, rows = _csv(tmp_path / "timeseries.csv")
     t, col = rows[:, 0], {c: rows[:, i] for i, c in enumerate(header)}
-    joint = metrics["sides"]["master"]["joints"]["joint2"]
-    e, tau = col["master_ctrl.e[2]"], col["master_ctrl.tau[2]"]
-    assert joint["rms_error"]["0-3"] == pytest.approx(np.sqrt(np.trapezoid(e * e, t) / 3.0), rel=1e-13)
-    assert joint["rms_torque"] == pytest.approx(np.sqrt(np.trapezoid(tau * tau, t) / 3.0), rel=1e-13)
-    assert joint["peak_torque"] == np.abs(tau).max()
-    assert joint["torque_total_variation"] == pytest.approx(np.abs(np.diff(tau)).sum(), rel=1e-13)
-    above = np.flatnonzero(np.abs(e) >= 0.01)
-    assert joint["settling_time"] == (None if above[-1] == len(t) - 1 else t[above[-1] + 1])
-    assert joint["reaching_time"] == t[np.flatnonzero(np.abs(e) < 0.01)[0]]
-    assert metrics["sides"]["slave"]["final_omega_hat"] == col["slave_ctrl.omega_hat"][-1]
+    for side, j in (("master", 2), ("slave", 1)):
+        joint = metrics["sides"][side]["joints"][f"joint{j}"]
+        e, tau = col[f"{side}_ctrl.e[{j}]"], col[f"{side}_ctrl.tau[{j}]"]
+        q, dq = col[f"{side}_plant.q[{j}]"], col[f"{side}_plant.dq[{j}]"]
+        assert joint["rms_error"]["0-13"] == pytest.approx(np.sqrt(np.trapezoid(e * e, t) / 13.0), rel=1e-13)
+        assert joint["rms_torque"] == pytest.approx(np.sqrt(np.trapezoid(tau * tau, t) / 13.0), rel=1e-13)
+        assert joint["peak_torque"] == np.abs(tau).max()
+        assert joint["torque_total_variation"] == pytest.approx(np.abs(np.diff(tau)).sum(), rel=1e-13)
+        assert joint["settling_time"] == _settling(t, e, 0.01)
+        assert joint["settling_time_before_force"] == _settling(t[t < 10.0], e[t < 10.0], 0.01)
+        assert joint["reaching_time"] == t[np.flatnonzero(np.abs(e) < 0.01)[0]]
+        quiet = (t >= 2.0) & (t <= 10.0)
+        assert joint["quiet"]["2-10"]["rms_dq"] == pytest.approx(
+            np.sqrt(np.trapezoid(dq[quiet] ** 2, t[quiet]) / 8.0), rel=1e-13)
+        assert joint["quiet"]["2-10"]["peak_to_peak_q"] == q[quiet].max() - q[quiet].min()
+        omega, late = col[f"{side}_ctrl.omega_hat"], np.flatnonzero(t >= 8.0)[0]
+        assert metrics["sides"][side]["late_slope"]["omega_hat"] == pytest.approx(
+            (omega[-1] - omega[late]) / (t[-1] - t[late]), rel=1e-13)
+        assert metrics["sides"][side]["final_omega_hat"] == omega[-1]
+
+
+@pytest.mark.parametrize("block", [3, 7, 1000])
+def test_the_settling_metrics_on_a_constructed_signal(block):
+    """An error above the 0.01 band for 0-1 s, below, above again for 2-2.5 s, below,
+    knocked out for 6-6.5 s, below: fed in blocks of any size, the observer's
+    threshold logic gives the times the construction says."""
+    from orchestrator.analysis.metrics import Threshold
+
+    t = np.arange(81) / 10.0  # 0, 0.1, ..., 8 s
+    e = np.select([t < 1.0, t < 2.0, t < 2.5, t < 6.0, t < 6.5], [0.05, 0.005, -0.02, 0.001, 0.2], 0.002)
+    whole, before = Threshold(0.01), Threshold(0.01)
+    for k in range(0, len(t), block):
+        whole.add(t[k:k + block], e[k:k + block])
+        m = t[k:k + block] < 6.0  # until the first force window, at 6 s
+        if m.any():
+            before.add(t[k:k + block][m], e[k:k + block][m])
+    assert whole.reaching == 1.0  # first below the band
+    assert whole.settling == 6.5  # below for good after the knock
+    assert before.settling == 2.5  # below until the force window after the second excursion
+    tail = Threshold(0.01)
+    tail.add(t, np.where(t > 7.9, 1.0, 0.0))
+    assert tail.settling is None  # above at the last sample: never settled
 
 
 def _run_until_rows(out, rows: int, env: dict) -> subprocess.Popen:

@@ -10,8 +10,14 @@ both joints together:
 * time at which every ``|e|`` has first been below the threshold (start-up
   convergence), and time after which every ``|e|`` stays below it: the latest of
   the four (s; empty if one never does);
+* the time after which every ``|e|`` stays below the threshold until the first force
+  window: the latest of the four (s);
+* RMS joint velocity and peak-to-peak joint position in the last quiet window
+  (absolute motion, which ``e`` does not show): ``sqrt(mean of RMS dq^2)`` and the
+  largest range of the four (rad/s, rad);
 * RMS torque: ``sqrt(mean of RMS tau^2)`` over the four torques (N m);
-* torque total variation: the sum over the four torques (N m).
+* torque total variation: the sum over the four torques (N m);
+* the late slope of ``omega_hat``: the larger of the two sides' (N m/s).
 """
 from __future__ import annotations
 
@@ -46,11 +52,19 @@ def row(metrics: dict) -> dict[str, float | None]:
         out[f"rms_e_{w}"] = rms([j["rms_error"][w] for j in joints])
     for w in windows:
         out[f"peak_e_{w}"] = max(j["peak_error_in_force_window"][w] for j in joints)
-    for key in ("reaching_time", "settling_time"):
+    threshold = f"{metrics['settle_threshold']:g}"
+    for key, column in (("reaching_time", "reaching_"), ("settling_time", "settling_"),
+                        ("settling_time_before_force", "presettle_")):
         times = [j[key] for j in joints]
-        out[f"{key.split('_')[0]}_{metrics['settle_threshold']:g}"] = None if None in times else max(times)
+        out[f"{column}{threshold}"] = None if None in times else max(times)
+    if metrics["quiet_windows"]:
+        w = "{:g}-{:g}".format(*metrics["quiet_windows"][-1])
+        out[f"rms_dq_{w}"] = rms([j["quiet"][w]["rms_dq"] for j in joints])
+        out[f"p2p_q_{w}"] = max(j["quiet"][w]["peak_to_peak_q"] for j in joints)
     out["rms_tau"] = rms([j["rms_torque"] for j in joints])
     out["tv_tau"] = sum(j["torque_total_variation"] for j in joints)
+    slopes = [side["late_slope"]["omega_hat"] for side in metrics["sides"].values()]
+    out["omega_slope"] = None if None in slopes else max(slopes)
     return out
 
 
@@ -61,6 +75,10 @@ _HEADINGS = {
     "peak_e_": ("peak abs(e) {} s", "peak |e| {}", "rad"),
     "reaching_": ("abs(e) first < {} rad", "first |e|<{}", "s"),
     "settling_": ("abs(e) stays < {} rad after", "stays |e|<{}", "s"),
+    "presettle_": ("abs(e) stays < {} rad until the first force after", "|e|<{} pre-force", "s"),
+    "rms_dq_": ("RMS dq {} s", "RMS dq {}", "rad/s"),
+    "p2p_q_": ("peak-to-peak q {} s", "p-p q {}", "rad"),
+    "omega_slope": ("omega_hat late slope{}", "omega' late{}", "N m/s"),
     "rms_tau": ("RMS tau{}", "RMS tau{}", "N m"),
     "tv_tau": ("TV tau{}", "TV tau{}", "N m"),
 }
@@ -85,7 +103,7 @@ def terminal_table(rows: Sequence[tuple[str, dict]], title: str):
     from rich.table import Table
 
     keys = list(rows[0][1])
-    table = Table(title=title, caption="e in rad, times in s, tau in N m; see comparison.md")
+    table = Table(title=title, caption="e, q in rad, dq in rad/s, times in s, tau in N m; see comparison.md")
     table.add_column("controller")
     for k in keys:
         table.add_column(_heading(k, short=True), justify="right")

@@ -3,9 +3,17 @@ point by an observer, whatever the recording keeps.
 
 Integrals over time use the trapezoidal rule on the communication points, so a
 variable step weighs every sample by the time it covers. A window ``[a, b]`` uses
-the samples with ``a <= t <= b``. The signals are read from the controllers named in
-the scenario's ``analysis`` section (``e[j]``, ``tau[j]``, ``W_norm``,
-``omega_hat``); see the README for each entry of ``metrics.json``.
+the samples with ``a <= t <= b``. The signals are read from the controllers and
+plants named in the scenario's ``analysis`` section (``e[j]``, ``tau[j]``, ``W_norm``,
+``omega_hat``; ``q[j]``, ``dq[j]``); see the README for each entry of ``metrics.json``.
+
+*Quiet windows* are the stretches without operator force where absolute motion is
+measured (a limit cycle that the synchronization error does not show): from
+:data:`QUIET_AFTER` s after the start or the end of a force window to the start of the
+next one or the stop time, when that leaves more than a second; or the scenario's
+``analysis.quiet_windows``. The *late slope* of ``omega_hat`` and ``W_norm`` is their
+change per second over the last :data:`LATE` s of the run: near zero when the
+adaptation has levelled off.
 """
 from __future__ import annotations
 
@@ -22,6 +30,10 @@ SIDES = ("master", "slave")
 JOINTS = (1, 2)
 #: Rows of the needed signals processed together.
 BLOCK = 4096
+#: Seconds after the start or a force window before a quiet window begins (transients).
+QUIET_AFTER = 2.0
+#: Length (s) of the late window of the adaptive estimates' slope.
+LATE = 5.0
 
 
 class WindowIntegral:
@@ -102,6 +114,46 @@ class Threshold:
         return None if self._above_at_end else self._settle
 
 
+class WindowRange:
+    """The peak-to-peak range ``max x - min x`` over the samples in ``[a, b]`` (NaN if none)."""
+
+    def __init__(self, a: float, b: float) -> None:
+        self.a, self.b, self.low, self.high = a, b, inf, -inf
+
+    def add(self, t: np.ndarray, x: np.ndarray) -> None:
+        m = (t >= self.a) & (t <= self.b)
+        if m.any():
+            self.low, self.high = min(self.low, float(x[m].min())), max(self.high, float(x[m].max()))
+
+    @property
+    def range(self) -> float:
+        return self.high - self.low if self.high >= self.low else nan
+
+
+class Slope:
+    """``(x(t_last) - x(t_a)) / (t_last - t_a)``, ``t_a`` the first sample at or after
+    ``a``: the average rate of change from ``a`` to the end (None before two samples)."""
+
+    def __init__(self, a: float) -> None:
+        self.a = a
+        self._first: tuple[float, float] | None = None
+        self._last: tuple[float, float] | None = None
+
+    def add(self, t: np.ndarray, x: np.ndarray) -> None:
+        m = np.flatnonzero(t >= self.a)
+        if not len(m):
+            return
+        if self._first is None:
+            self._first = (float(t[m[0]]), float(x[m[0]]))
+        self._last = (float(t[-1]), float(x[-1]))
+
+    @property
+    def value(self) -> float | None:
+        if self._first is None or self._last[0] == self._first[0]:
+            return None
+        return (self._last[1] - self._first[1]) / (self._last[0] - self._first[0])
+
+
 class TotalVariation:
     """Sum of ``|x[k+1] - x[k]|`` over the run: how much a signal moves, chattering
     included."""
@@ -135,6 +187,13 @@ def operator_windows(system: System, operator: str) -> list[tuple[float, float]]
     return sorted(windows)
 
 
+def quiet_windows(forces: list[tuple[float, float]], start: float, stop: float) -> list[tuple[float, float]]:
+    """The stretches without force (see the module doc): ``[end + QUIET_AFTER, next start]``."""
+    edges = [start] + [b for _, b in forces]
+    ends = [a for a, _ in forces] + [stop]
+    return [(a + QUIET_AFTER, b) for a, b in zip(edges, ends) if b - (a + QUIET_AFTER) > 1.0]
+
+
 def _key(a: float, b: float) -> str:
     return f"{a:g}-{b:g}"
 
@@ -142,7 +201,12 @@ def _key(a: float, b: float) -> str:
 class _Joint:
     """Every statistic of one joint of one side."""
 
-    def __init__(self, windows: list[tuple[float, float]], forces: list[tuple[float, float]], threshold: float) -> None:
+    def __init__(self, windows: list[tuple[float, float]], forces: list[tuple[float, float]], threshold: float,
+                 quiet: list[tuple[float, float]]) -> None:
+        self.first_force = forces[0][0] if forces else inf
+        self.e_before_force = Threshold(threshold)
+        self.dq_sq = {w: WindowIntegral(*w) for w in quiet}
+        self.q_range = {w: WindowRange(*w) for w in quiet}
         self.e_sq = WindowIntegral()
         self.e_sq_windows = {w: WindowIntegral(*w) for w in windows + forces}
         self.e_peak = {w: WindowPeak(*w) for w in forces}
@@ -151,7 +215,15 @@ class _Joint:
         self.tau_peak = 0.0
         self.tau_tv = TotalVariation()
 
-    def add(self, t: np.ndarray, e: np.ndarray, tau: np.ndarray) -> None:
+    def add(self, t: np.ndarray, e: np.ndarray, tau: np.ndarray, q: np.ndarray, dq: np.ndarray) -> None:
+        before = t < self.first_force
+        if before.any():
+            self.e_before_force.add(t[before], e[before])
+        dq2 = dq * dq
+        for acc in self.dq_sq.values():
+            acc.add(t, dq2)
+        for acc in self.q_range.values():
+            acc.add(t, q)
         e2 = e * e
         self.e_sq.add(t, e2)
         for acc in self.e_sq_windows.values():
@@ -175,9 +247,18 @@ class MetricsObserver:
         self._extra = [tuple(w) for w in an.get("windows", [])]
         self._threshold = an.get("settle_threshold", 0.01)
         self._controllers = {side: an[side]["controller"] for side in SIDES}
+        self._plants = {side: an[side]["plant"] for side in SIDES}
+        ex = system.experiment
+        start, stop = to_seconds(ex.start), to_seconds(ex.stop)
+        self._quiet = [tuple(w) for w in an["quiet_windows"]] if "quiet_windows" in an \
+            else quiet_windows(self._forces, start, stop)
+        self._late = max(stop - LATE, start)
         self.needs = tuple(f"{ctrl}.{name}" for ctrl in self._controllers.values()
                            for name in [f"e[{j}]" for j in JOINTS] + [f"tau[{j}]" for j in JOINTS] + ["W_norm", "omega_hat"])
-        self._joints = {(side, j): _Joint(self._extra, self._forces, self._threshold) for side in SIDES for j in JOINTS}
+        self.needs += tuple(f"{plant}.{name}[{j}]" for plant in self._plants.values() for name in ("q", "dq") for j in JOINTS)
+        self._joints = {(side, j): _Joint(self._extra, self._forces, self._threshold, self._quiet)
+                        for side in SIDES for j in JOINTS}
+        self._slopes = {(side, name): Slope(self._late) for side in SIDES for name in ("omega_hat", "W_norm")}
         self._t = np.empty(BLOCK)
         self._rows = np.empty((BLOCK, len(self.needs)))
         self._n = 0
@@ -203,9 +284,13 @@ class MetricsObserver:
         if not n:
             return
         t, rows = self._t[:n], self._rows[:n]
+        col = self._col
         for (side, j), joint in self._joints.items():
-            ctrl = self._controllers[side]
-            joint.add(t, rows[:, self._col[f"{ctrl}.e[{j}]"]], rows[:, self._col[f"{ctrl}.tau[{j}]"]])
+            ctrl, plant = self._controllers[side], self._plants[side]
+            joint.add(t, rows[:, col[f"{ctrl}.e[{j}]"]], rows[:, col[f"{ctrl}.tau[{j}]"]],
+                      rows[:, col[f"{plant}.q[{j}]"]], rows[:, col[f"{plant}.dq[{j}]"]])
+        for (side, name), slope in self._slopes.items():
+            slope.add(t, rows[:, col[f"{self._controllers[side]}.{name}"]])
         self._t1, self._last = float(t[-1]), rows[-1].copy()
         self._n = 0
 
@@ -223,7 +308,9 @@ class MetricsObserver:
         # windows that start after the run (a run cut short by --stop) have no samples
         forces = [w for w in self._forces if w[0] < t1]
         extra = [w for w in self._extra if w[0] < t1]
+        quiet = [w for w in self._quiet if w[0] < t1]
         out: dict = {"time_span": [t0, t1], "force_windows": [list(w) for w in forces],
+                     "quiet_windows": [list(w) for w in quiet], "late_window": [self._late, t1],
                      "settle_threshold": self._threshold, "sides": {}}
         for side in SIDES:
             ctrl = self._controllers[side]
@@ -237,11 +324,16 @@ class MetricsObserver:
                     "peak_error_in_force_window": {_key(*w): acc.e_peak[w].peak for w in forces},
                     "reaching_time": acc.e_threshold.reaching,
                     "settling_time": acc.e_threshold.settling,
+                    "settling_time_before_force": acc.e_before_force.settling,
+                    "quiet": {_key(*w): {"rms_dq": sqrt(acc.dq_sq[w].mean()), "peak_to_peak_q": acc.q_range[w].range}
+                              for w in quiet},
                     "rms_torque": sqrt(acc.tau_sq.mean()),
                     "peak_torque": acc.tau_peak,
                     "torque_total_variation": acc.tau_tv.value,
                 }
             out["sides"][side] = {"controller": ctrl, "joints": joints,
                                   "final_W_norm": float(self._last[self._col[f"{ctrl}.W_norm"]]),
-                                  "final_omega_hat": float(self._last[self._col[f"{ctrl}.omega_hat"]])}
+                                  "final_omega_hat": float(self._last[self._col[f"{ctrl}.omega_hat"]]),
+                                  "late_slope": {name: self._slopes[(side, name)].value
+                                                 for name in ("omega_hat", "W_norm")}}
         return out

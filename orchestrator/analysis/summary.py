@@ -17,13 +17,29 @@ def print_summary(metrics: dict, steps: int, wall_time: float, console: Console 
     for w in windows:
         table.add_column(f"peak |e| {w} s", justify="right")
     table.add_column(f"|e| < {metrics['settle_threshold']:g} after (s)", justify="right")
+    table.add_column("... until the first force (s)", justify="right")
+    quiet = "{:g}-{:g}".format(*metrics["quiet_windows"][-1]) if metrics["quiet_windows"] else None
+    if quiet:
+        table.add_column(f"RMS dq {quiet} s (rad/s)", justify="right")
+        table.add_column(f"p-p q {quiet} s (rad)", justify="right")
     table.add_column("RMS tau (N m)", justify="right")
     table.add_column("TV tau (N m)", justify="right")
+
+    def time(value: float | None) -> str:
+        return "never" if value is None else f"{value:.3f}"
+
     for side, info in metrics["sides"].items():
         for joint, m in info["joints"].items():
-            settle = m["settling_time"]
+            motion = [f"{m['quiet'][quiet]['rms_dq']:.4g}", f"{m['quiet'][quiet]['peak_to_peak_q']:.4g}"] if quiet else []
             table.add_row(f"{side} {joint[-1]}", f"{m['rms_error'][f'{t0:g}-{t1:g}']:.4g}",
                           *[f"{m['peak_error_in_force_window'][w]:.4g}" for w in windows],
-                          "never" if settle is None else f"{settle:.3f}",
+                          time(m["settling_time"]), time(m["settling_time_before_force"]), *motion,
                           f"{m['rms_torque']:.4g}", f"{m['torque_total_variation']:.4g}")
     console.print(table)
+    a, b = metrics["late_window"]
+    slopes = ", ".join(f"{side} {_rate(info['late_slope']['omega_hat'])}" for side, info in metrics["sides"].items())
+    console.print(f"omega_hat slope over {a:g}-{b:g} s (N m/s): {slopes}")
+
+
+def _rate(value: float | None) -> str:
+    return "-" if value is None else f"{value:.3g}"
