@@ -128,7 +128,7 @@ def _compare(args, console: Console) -> Path:
         results = run_study(study, out, max(1, args.jobs), overrides,
                             report=lambda name, fraction: bars.update(tasks[name], completed=fraction))
     title = study.description or study.file.stem
-    rows, skipped = comparison.write_comparison(out, title, labels, study.figures, results)
+    rows, skipped = comparison.write_comparison(out, title, labels, study.figures, results, study.metric_figures)
     if rows:
         Console().print(comparison.terminal_table(rows, study.file.name))
     failed = {name: r.error for name, r in results.items() if r.error}

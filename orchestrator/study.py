@@ -53,6 +53,8 @@ class Study:
     description: str
     variants: dict[str, Variant]
     figures: list[dict]
+    #: Figures of the comparison columns against a setting: spec and the x value per variant.
+    metric_figures: list[tuple[dict, dict[str, float]]]
 
 
 @dataclass
@@ -111,7 +113,19 @@ def read_study(file: Path | str) -> Study:
         for j, name in enumerate(fig["variants"]):
             if name not in variants:
                 raise ScenarioError(file, f"$.figures[{i}].variants[{j}]", f"no variant '{name}'")
-    return Study(file, base, doc.get("description", ""), variants, doc.get("figures", []))
+    metric_figures = []
+    for i, fig in enumerate(doc.get("metric_figures", [])):
+        xs = {}
+        for name, variant in variants.items():
+            value = variant.document
+            for key in fig["against"].split("."):
+                value = value.get(key) if isinstance(value, dict) else None
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ScenarioError(file, f"$.metric_figures[{i}].against",
+                                    f"'{fig['against']}' is not a number in variant '{name}'")
+            xs[name] = float(value)
+        metric_figures.append((fig, xs))
+    return Study(file, base, doc.get("description", ""), variants, doc.get("figures", []), metric_figures)
 
 
 def variant_system(study: Study, variant: Variant) -> System:

@@ -20,7 +20,7 @@ from orchestrator.run import load_system
 from orchestrator.scenario import ScenarioError, with_overrides
 from teleopmodels.kinds import DelayKind, JitterKind, checked, described
 
-PAPER = json.loads((SCENARIOS / "paper.json").read_text())
+PAPER = json.loads((SCENARIOS / "paper_1ms.json").read_text())
 README = (PROJECT / "README.md").read_text()
 
 
@@ -61,7 +61,7 @@ def test_unknown_names_and_fractional_ticks_are_scenario_errors(tmp_path, fmus, 
 
 
 def test_command_line_overrides_are_checked_and_make_a_new_system(fmus):
-    system = load_system(SCENARIOS / "paper.json")
+    system = load_system(SCENARIOS / "paper_1ms.json")
     for kwargs, option in (({"step": 1e-10 / 3}, "--step"), ({"stop": -1.0}, "--stop"),
                            ({"coupling": "newton"}, "--coupling"), ({"record_interval": 0.0}, "--record-interval")):
         with pytest.raises(ScenarioError) as err:
@@ -75,12 +75,12 @@ def test_command_line_overrides_are_checked_and_make_a_new_system(fmus):
 
 
 def test_jacobi_puts_every_instance_in_one_stage(fmus):
-    system = load_system(SCENARIOS / "paper.json", coupling="jacobi")
+    system = load_system(SCENARIOS / "paper_1ms.json", coupling="jacobi")
     assert coupling.stages(system) == [list(PAPER["instances"])]
 
 
 def test_an_observer_need_that_is_no_real_output_is_a_scenario_error(fmus):
-    system = load_system(SCENARIOS / "paper.json")
+    system = load_system(SCENARIOS / "paper_1ms.json")
     with pytest.raises(ScenarioError, match="'master_ctrl.K1\\[1\\]' is needed"):
         ValueLayout.of(system, ["master_ctrl.K1[1]"])
     layout = ValueLayout.of(system, ["master_plant.q[1]", "master_plant.q[1]"])

@@ -27,7 +27,7 @@ from orchestrator.run import load_system, simulate
 from orchestrator.scenario import ScenarioError, expand
 
 SPAN, STEP = 5.0, 1e-3
-PAPER = json.loads((SCENARIOS / "paper.json").read_text())
+PAPER = json.loads((SCENARIOS / "paper_1ms.json").read_text())
 PROBED = ["master_plant.q[1:2]", "master_plant.dq[1:2]", "slave_plant.q[1:2]", "slave_plant.dq[1:2]",
           "master_ctrl.tau[1:2]", "slave_ctrl.tau[1:2]"]
 TOLERANCE = 1e-9
@@ -178,7 +178,7 @@ def test_ecos_host_gives_the_same_trajectories(probed, tmp_path):
 
 
 def test_fmucontainer_packs_the_system_into_one_fmu_with_the_same_result(probed, tmp_path):
-    system = load_system(SCENARIOS / "paper.json", stop=SPAN, coupling="jacobi")
+    system = load_system(SCENARIOS / "paper_1ms.json", stop=SPAN, coupling="jacobi")
     fmu = container.build(system, tmp_path / "paper.fmu")
     names = _probed_names()
     result = simulate_fmu(str(fmu), stop_time=SPAN, step_size=STEP, output_interval=STEP, output=names)
@@ -200,7 +200,7 @@ def test_the_c_arm_swaps_in_by_changing_one_line(fmus, tmp_path):
         doc["instances"][arm]["fmu"] = "TwoLinkArmC"
     swapped = tmp_path / "paper_c.json"
     swapped.write_text(json.dumps(doc))
-    runs = [simulate(load_system(f, stop=SPAN))[1] for f in (SCENARIOS / "paper.json", swapped)]
+    runs = [simulate(load_system(f, stop=SPAN))[1] for f in (SCENARIOS / "paper_1ms.json", swapped)]
     (_, a), (_, b) = (r.table() for r in runs)
     cols = [c for c in runs[0].columns if "next_event_time" not in c]
     diff = max(float(np.abs(a[:, runs[0].columns.index(c)] - b[:, runs[1].columns.index(c)]).max()) for c in cols)
@@ -211,9 +211,9 @@ def test_the_export_commands_write_what_run_reads(tmp_path, fmus, monkeypatch):
     from orchestrator.cli import main
     from teleopmodels.network import TRACES
     monkeypatch.chdir(tmp_path)
-    assert main(["export-ssp", str(SCENARIOS / "paper.json"), "paper.ssp"]) == 0
+    assert main(["export-ssp", str(SCENARIOS / "paper_1ms.json"), "paper.ssp"]) == 0
     assert main(["run", "paper.ssp", "--stop", "0.02", "--quiet", "--no-figures", "--out", "from_ssp"]) == 0
-    assert main(["run", str(SCENARIOS / "paper.json"), "--stop", "0.02", "--quiet", "--no-figures", "--out", "from_json"]) == 0
+    assert main(["run", str(SCENARIOS / "paper_1ms.json"), "--stop", "0.02", "--quiet", "--no-figures", "--out", "from_json"]) == 0
     assert (tmp_path / "from_ssp" / "timeseries.csv").read_bytes() == (tmp_path / "from_json" / "timeseries.csv").read_bytes()
     assert main(["make-trace", "trace.csv"]) == 0
     assert (tmp_path / "trace.csv").read_bytes() == (TRACES / "wan_30s.csv").read_bytes()

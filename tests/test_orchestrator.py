@@ -15,7 +15,7 @@ from orchestrator.coupling import stages as coupling_order
 from orchestrator.run import load_system, run_scenario, simulate
 from orchestrator.scenario import ScenarioError
 
-PAPER = json.loads((SCENARIOS / "paper.json").read_text())
+PAPER = json.loads((SCENARIOS / "paper_1ms.json").read_text())
 
 
 def _write(tmp_path, doc, name="s.json"):
@@ -71,10 +71,10 @@ def test_bad_scenario_exits_with_code_2_and_the_message(tmp_path, fmus):
 
 
 def test_gauss_seidel_order_puts_feedthrough_fmus_after_their_sources(fmus):
-    stages = coupling_order(load_system(SCENARIOS / "paper.json"))
+    stages = coupling_order(load_system(SCENARIOS / "paper_1ms.json"))
     assert set(stages[0]) == {"operator", "master_plant", "slave_plant", "channel_ms", "channel_sm"}
     assert sorted(s[0] for s in stages[1:]) == ["environment", "master_ctrl", "slave_ctrl"]
-    assert coupling_order(load_system(SCENARIOS / "paper.json", coupling="jacobi")) == [list(PAPER["instances"])]
+    assert coupling_order(load_system(SCENARIOS / "paper_1ms.json", coupling="jacobi")) == [list(PAPER["instances"])]
 
 
 def test_algebraic_loop_is_rejected(tmp_path, fmus):
@@ -102,9 +102,9 @@ def test_step_lands_exactly_on_announced_events(tmp_path, fmus):
 
 
 def test_runs_are_bit_for_bit_repeatable(tmp_path, fmus):
-    system = load_system(SCENARIOS / "paper.json", stop=0.5)
+    system = load_system(SCENARIOS / "paper_1ms.json", stop=0.5)
     run_scenario(system, tmp_path / "a", figures_on=False, quiet=True)
-    run_scenario(load_system(SCENARIOS / "paper.json", stop=0.5), tmp_path / "b", figures_on=False, quiet=True)
+    run_scenario(load_system(SCENARIOS / "paper_1ms.json", stop=0.5), tmp_path / "b", figures_on=False, quiet=True)
     a, b = (tmp_path / "a" / "timeseries.csv").read_bytes(), (tmp_path / "b" / "timeseries.csv").read_bytes()
     assert len(a) > 10_000 and a == b
     header = a.split(b"\n", 1)[0].decode().split(",")
@@ -132,7 +132,7 @@ def test_short_run_converges_to_the_monolithic_reference(fmus):
     ref = reference.simulate(T, 1.25e-4)
     errors = []
     for h in (0.002, 0.001):
-        _, rec = simulate(load_system(SCENARIOS / "paper.json", stop=T, step=h))
+        _, rec = simulate(load_system(SCENARIOS / "paper_1ms.json", stop=T, step=h))
         t, data = rec.table()
         q = data[:, [rec.columns.index(c) for c in ("master_plant.q[1]", "master_plant.q[2]",
                                                      "slave_plant.q[1]", "slave_plant.q[2]")]]

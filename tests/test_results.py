@@ -19,7 +19,7 @@ from conftest import PROJECT, SCENARIOS
 from orchestrator.run import load_system, run_scenario, simulate
 from orchestrator.writers.mat_writer import matlab_name
 
-PAPER = SCENARIOS / "paper.json"
+PAPER = SCENARIOS / "paper_1ms.json"
 
 
 def _csv(path) -> tuple[list[str], np.ndarray]:

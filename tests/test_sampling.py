@@ -61,7 +61,7 @@ def test_a_sampled_controller_matches_a_continuous_one_stepped_at_the_sample_per
 
 def test_the_master_lands_on_every_sample_instant_off_its_grid(tmp_path, fmus):
     # a 1.5 ms sampled controller on a 1 ms grid: the steps end on 1.5, 3, 4.5 ... ms too
-    doc = json.loads((SCENARIOS / "paper.json").read_text())
+    doc = json.loads((SCENARIOS / "paper_1ms.json").read_text())
     doc["instances"]["master_ctrl"]["parameters"]["sample_period"] = 0.0015
     (tmp_path / "sampled.json").write_text(json.dumps(doc))
     _, table = simulate(load_system(tmp_path / "sampled.json", stop=0.1))

@@ -30,7 +30,7 @@ def _study(tmp_path, doc, name="study.json"):
 
 
 def _short_study(tmp_path):
-    doc = {"base": str(SCENARIOS / "paper.json"), "variants": {}, "figures": [
+    doc = {"base": str(SCENARIOS / "paper_1ms.json"), "variants": {}, "figures": [
         {"file": "pd_master.png", "side": "master", "variants": ["proposed", "PD2"]}]}
     for name in ("proposed", "PD2"):
         doc["variants"][name] = {"instances": {**copy.deepcopy(COMPARE["variants"][name].get("instances", {})),
@@ -55,7 +55,7 @@ BAD = {
 def test_study_errors_name_the_study_file_and_the_variant(tmp_path, fmus, case):
     change, path, message = BAD[case]
     doc = copy.deepcopy(COMPARE)
-    doc["base"] = str(SCENARIOS / "paper.json")
+    doc["base"] = str(SCENARIOS / "paper_1ms.json")
     change(doc)
     file = _study(tmp_path, doc)
     with pytest.raises(ScenarioError) as err:
@@ -146,3 +146,17 @@ def test_a_study_can_record_less_than_its_base(tmp_path, fmus):
     recorded = set(system.recording.columns)
     assert "master_ctrl.tau[1]" in recorded and "channel_ms.packets_lost" in recorded
     assert not any(r.startswith(("master_plant.", "operator.")) for r in recorded)
+
+
+def test_a_metric_figure_plots_the_columns_against_a_setting(tmp_path, fmus):
+    doc = json.loads(_short_study(tmp_path).read_text())
+    doc["variants"] = {"h2": {"experiment": {"step": 0.002}}, "h1": {"experiment": {"step": 0.001}}}
+    doc["figures"] = []
+    doc["metric_figures"] = [{"file": "against_step.png", "against": "experiment.step", "scale": 1000}]
+    out = tmp_path / "out"
+    assert main(["compare", str(_study(tmp_path, doc)), "--stop", "0.2", "--jobs", "1", "--out", str(out)]) == 0
+    assert (out / "against_step.png").read_bytes().startswith(b"\x89PNG")
+    doc["metric_figures"][0]["against"] = "experiment.coupling"  # not a number
+    with pytest.raises(ScenarioError) as err:
+        load_study(_study(tmp_path, doc, "bad.json"))
+    assert err.value.path == "$.metric_figures[0].against" and "not a number in variant 'h2'" in err.value.message

@@ -149,14 +149,45 @@ def write_figure(path: Path, spec: dict, labels: dict[str, str], series: dict[st
     save_png(fig, path)
 
 
+def write_metric_figure(path: Path, spec: dict, xs: dict[str, float], rows: dict[str, dict]) -> None:
+    """Every column of the comparison table against the variants' setting ``xs``, one
+    panel a column (a column a variant lacks, or whose value is ``never``, is a gap)."""
+    names = sorted(rows, key=lambda n: xs[n])
+    keys = list(rows[names[0]])
+    cols = 4
+    fig, axes = plt.subplots((len(keys) + cols - 1) // cols, cols, figsize=(13, 2.4 * ((len(keys) + cols - 1) // cols)),
+                             squeeze=False)
+    x = np.array([xs[n] * spec.get("scale", 1.0) for n in names])
+    for ax, key in zip(axes.flat, keys):
+        y = np.array([np.nan if rows[n].get(key) is None else rows[n][key] for n in names], dtype=float)
+        ax.plot(x, y, "o-", lw=1.0, ms=4)
+        if spec.get("log", True):
+            ax.set_xscale("log")
+        ax.set_title(_heading(key), fontsize=8)
+        ax.grid(alpha=0.3)
+        ax.tick_params(labelsize=7)
+    for ax in list(axes.flat)[len(keys):]:
+        ax.axis("off")
+    for ax in axes[-1]:
+        ax.set_xlabel(spec.get("label", spec["against"]), fontsize=8)
+    fig.suptitle(spec.get("title", f"comparison columns against {spec['against']}"))
+    fig.tight_layout()
+    save_png(fig, path)
+
+
 def write_comparison(out: Path, title: str, labels: dict[str, str], figures: Sequence[dict],
-                     results: dict) -> tuple[list[tuple[str, dict]], list[str]]:
-    """Write the table over the variants that ran and the figures whose variants all
-    ran; returns the table's rows and the names of the figures left out."""
+                     results: dict, metric_figures: Sequence[tuple[dict, dict[str, float]]] = ()
+                     ) -> tuple[list[tuple[str, dict]], list[str]]:
+    """Write the table over the variants that ran, the figures whose variants all ran
+    and the metric figures over those that ran; returns the table's rows and the
+    names of the figures left out."""
     ok = {name: r for name, r in results.items() if r.error is None}
-    rows = [(labels[name], row(r.metrics)) for name, r in ok.items()]
+    by_name = {name: row(r.metrics) for name, r in ok.items()}
+    rows = [(labels[name], values) for name, values in by_name.items()]
     if rows:
         write_table(out, rows, title)
+        for spec, xs in metric_figures:
+            write_metric_figure(out / spec["file"], spec, xs, by_name)
     skipped = []
     for spec in figures:
         if all(name in ok for name in spec["variants"]):
