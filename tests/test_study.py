@@ -45,7 +45,7 @@ BAD = {
         lambda d: d["variants"]["PD1"]["instances"]["master_ctrl"]["parameters"].update({"lam[1]": 1.0}),
         "$.variants.PD1.instances.master_ctrl.parameters['lam[1]']", "has no variable 'lam[1]'"),
     "unknown variant in a figure": (lambda d: d["figures"][0]["variants"].append("PD3"),
-                                    "$.figures[0].variants[3]", "no variant 'PD3'"),
+                                    "$.figures[0].variants[4]", "no variant 'PD3'"),
     "schema": (lambda d: d["variants"]["PD1"].update({"colour": "red"}),
                "$.variants.PD1", "Additional properties"),
 }
