@@ -22,5 +22,5 @@ class Ntsm2Controller(SlidingModeFace):
     def law(self):
         est = self.est
         return ntsm2_law(self.gains, self.net, (self.q_1, self.q_2), (self.dq_1, self.dq_2),
-                         (self.qr_1, self.qr_2), (self.dqr_1, self.dqr_2), (self.ddqr_1, self.ddqr_2),
+                         (self.qr_1, self.qr_2), (self.dqr_1, self.dqr_2), self.received_accel(),
                          self.delay_rate, self.delay_accel, est.W, est.omega)

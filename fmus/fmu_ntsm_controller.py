@@ -26,7 +26,7 @@ class NtsmController(SlidingModeFace):
     def law(self):
         st = self.state
         return ntsm_law(self.gains, self.net, (self.q_1, self.q_2), (self.dq_1, self.dq_2),
-                        (self.qr_1, self.qr_2), (self.dqr_1, self.dqr_2), (self.ddqr_1, self.ddqr_2),
+                        (self.qr_1, self.qr_2), (self.dqr_1, self.dqr_2), self.received_accel(),
                         self.delay_rate, self.delay_accel, st.integral, st.est.W, st.est.omega)
 
     def advance(self, h: float) -> None:

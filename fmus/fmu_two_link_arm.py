@@ -3,6 +3,7 @@ from math import isfinite
 
 from teleopmodels.arm import ArmParams, rk4_step
 from teleopmodels.fmi import FmuFace
+from teleopmodels.kinds import ArmAcceleration, checked, described
 
 _DEFAULT = ArmParams()
 
@@ -39,6 +40,7 @@ class TwoLinkArm(FmuFace):
         for i in (1, 2):
             self.parameter(f"dq0[{i}]", 0.0, "rad/s", f"initial velocity, joint {i}")
         self.parameter("substeps", 1, None, "RK4 substeps per communication step")
+        self.parameter("ddq_mode", int(ArmAcceleration.END_OF_STEP), None, f"what ddq is: {described(ArmAcceleration)}")
         for i in (1, 2):
             self.input(f"tau[{i}]", 0.0, "N.m", f"joint torque, joint {i}")
         for i in (1, 2):
@@ -48,7 +50,8 @@ class TwoLinkArm(FmuFace):
         for i in (1, 2):
             self.output(f"dq[{i}]", "rad/s", f"joint velocity {i}")
         for i in (1, 2):
-            self.output(f"ddq[{i}]", "rad/s2", f"joint acceleration {i} at the end of the last step, inputs held (0 at the start)")
+            self.output(f"ddq[{i}]", "rad/s2",
+                        f"joint acceleration {i} over the last step, as ddq_mode says (0 at the start)")
         self._params = p
         self._z = p.z_true
 
@@ -60,6 +63,7 @@ class TwoLinkArm(FmuFace):
             z_nom=tuple(self.vector("z_nom", 5)))
         if self.substeps < 1:
             raise ValueError(f"substeps must be >= 1, got {self.substeps}")
+        self._average = checked(ArmAcceleration, self.ddq_mode, "ddq_mode") == ArmAcceleration.STEP_AVERAGE
         self._z = self._params.z_true
         # ddq is the acceleration over the last step, so 0 before the first one (the
         # history convention for t <= 0): the outputs depend on no input, also in
@@ -73,9 +77,12 @@ class TwoLinkArm(FmuFace):
         self.ddq_1, self.ddq_2 = ddq
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        dq0 = (self.dq_1, self.dq_2)
         q, dq, ddq = rk4_step(self._params, self._z, current_time, step_size,
-                              (self.q_1, self.q_2), (self.dq_1, self.dq_2),
+                              (self.q_1, self.q_2), dq0,
                               (self.tau_1, self.tau_2), (self.F_1, self.F_2), self.substeps)
+        if self._average:
+            ddq = ((dq[0] - dq0[0]) / step_size, (dq[1] - dq0[1]) / step_size)
         if not all(map(isfinite, q + dq + ddq)):
             # a diverged arm: fail the step (fmi2Error) rather than feed NaN onwards
             raise FloatingPointError(f"state not finite after t = {current_time + step_size:.9g} s: q={q}, dq={dq}")

@@ -52,8 +52,9 @@
     <ScalarVariable name="q[2]" valueReference="31" description="joint position 2" causality="output" variability="continuous" initial="calculated"><Real unit="rad"/></ScalarVariable>
     <ScalarVariable name="dq[1]" valueReference="32" description="joint velocity 1" causality="output" variability="continuous" initial="calculated"><Real unit="rad/s"/></ScalarVariable>
     <ScalarVariable name="dq[2]" valueReference="33" description="joint velocity 2" causality="output" variability="continuous" initial="calculated"><Real unit="rad/s"/></ScalarVariable>
-    <ScalarVariable name="ddq[1]" valueReference="34" description="joint acceleration 1 at the end of the last step, inputs held (0 at the start)" causality="output" variability="continuous" initial="calculated"><Real unit="rad/s2"/></ScalarVariable>
-    <ScalarVariable name="ddq[2]" valueReference="35" description="joint acceleration 2 at the end of the last step, inputs held (0 at the start)" causality="output" variability="continuous" initial="calculated"><Real unit="rad/s2"/></ScalarVariable>
+    <ScalarVariable name="ddq[1]" valueReference="34" description="joint acceleration 1 over the last step, as ddq_mode says (0 at the start)" causality="output" variability="continuous" initial="calculated"><Real unit="rad/s2"/></ScalarVariable>
+    <ScalarVariable name="ddq[2]" valueReference="35" description="joint acceleration 2 over the last step, as ddq_mode says (0 at the start)" causality="output" variability="continuous" initial="calculated"><Real unit="rad/s2"/></ScalarVariable>
+    <ScalarVariable name="ddq_mode" valueReference="36" description="what ddq is: 0 end of step; 1 step average" causality="parameter" variability="fixed" initial="exact"><Integer start="0"/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>

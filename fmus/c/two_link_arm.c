@@ -11,7 +11,8 @@
  * M(z_true + aM sin(wM t) z_nom) (likewise C, G: M, C, G are linear in z), mode 2
  * M((1 + aM sin(wM t)) z_nom). doStep integrates by classical RK4 with the inputs
  * held, in `substeps` equal substeps; ddq is the acceleration at the end of the
- * step (0 before the first step). Inputs set before doStep(t, h) are held over it.
+ * step, or with ddq_mode = 1 the step average (dq(t+h) - dq(t)) / h (0 before the
+ * first step). Inputs set before doStep(t, h) are held over it.
  */
 #include <math.h>
 #include <stdio.h>
@@ -30,12 +31,13 @@ enum {
     VR_SUBSTEPS, /* Integer */
     VR_TAU1, VR_TAU2, VR_F1, VR_F2,
     VR_Q1, VR_Q2, VR_DQ1, VR_DQ2, VR_DDQ1, VR_DDQ2,
+    VR_DDQ_MODE, /* Integer, last: added after the outputs, which keep their references */
     N_VR
 };
 
 typedef struct {
     double r[N_VR]; /* every Real variable by value reference (Integer slots unused) */
-    int uncertainty, substeps;
+    int uncertainty, substeps, ddq_mode;
 } State;
 
 typedef struct {
@@ -129,6 +131,10 @@ static int rk4(State *s, double t, double h)
     accel(s, zend[0], zend[1], zend[2], q1, q2, v1, v2, a);
     if (!(isfinite(q1) && isfinite(q2) && isfinite(v1) && isfinite(v2) && isfinite(a[0]) && isfinite(a[1])))
         return 0;
+    if (s->ddq_mode == 1) {
+        a[0] = (v1 - r[VR_DQ1]) / h;
+        a[1] = (v2 - r[VR_DQ2]) / h;
+    }
     r[VR_Q1] = q1; r[VR_Q2] = q2; r[VR_DQ1] = v1; r[VR_DQ2] = v2; r[VR_DDQ1] = a[0]; r[VR_DDQ2] = a[1];
     return 1;
 }
@@ -199,6 +205,10 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c)
         say(a, fmi2Error, "substeps must be >= 1");
         return fmi2Error;
     }
+    if (a->s.ddq_mode != 0 && a->s.ddq_mode != 1) {
+        say(a, fmi2Error, "ddq_mode must be one of 0 end of step; 1 step average");
+        return fmi2Error;
+    }
     publish_initial(&a->s);
     a->initializing = 0;
     return fmi2OK;
@@ -220,7 +230,7 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
     Arm *a = c;
     if (a->initializing) publish_initial(&a->s);
     for (size_t i = 0; i < n; i++) {
-        if (vr[i] >= N_VR || vr[i] == VR_UNCERTAINTY || vr[i] == VR_SUBSTEPS) return fmi2Error;
+        if (vr[i] >= N_VR || vr[i] == VR_UNCERTAINTY || vr[i] == VR_SUBSTEPS || vr[i] == VR_DDQ_MODE) return fmi2Error;
         v[i] = a->s.r[vr[i]];
     }
     return fmi2OK;
@@ -242,6 +252,7 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
     for (size_t i = 0; i < n; i++) {
         if (vr[i] == VR_UNCERTAINTY) v[i] = a->s.uncertainty;
         else if (vr[i] == VR_SUBSTEPS) v[i] = a->s.substeps;
+        else if (vr[i] == VR_DDQ_MODE) v[i] = a->s.ddq_mode;
         else return fmi2Error;
     }
     return fmi2OK;
@@ -253,6 +264,7 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
     for (size_t i = 0; i < n; i++) {
         if (vr[i] == VR_UNCERTAINTY) a->s.uncertainty = v[i];
         else if (vr[i] == VR_SUBSTEPS) a->s.substeps = v[i];
+        else if (vr[i] == VR_DDQ_MODE) a->s.ddq_mode = v[i];
         else return fmi2Error;
     }
     return fmi2OK;

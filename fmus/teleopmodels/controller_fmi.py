@@ -28,7 +28,9 @@ from __future__ import annotations
 from math import inf
 from typing import Sequence
 
+from .filters import FirstOrder
 from .fmi import FmuFace
+from .kinds import ReceivedAcceleration, checked, described
 from .pd import PdGains, pd_law
 from .sliding import Estimates, LawOutput, RbfNetwork, ReachingGains
 from .timebase import nearest_tick, to_seconds
@@ -131,6 +133,9 @@ class SlidingModeFace(ControllerFace):
         self.parameter("rbf_c0", -1.5, None, "centre of the first RBF node (every input dimension)")
         self.parameter("rbf_dc", 0.5, None, "spacing of the RBF centres")
         self.parameter("rbf_b", 10.0, None, "RBF width b")
+        self.parameter("ddqr_source", int(ReceivedAcceleration.INPUT), None,
+                       f"the remote acceleration fed forward: {described(ReceivedAcceleration)}")
+        self.parameter("ddqr_filter", 0.01, "s", "time constant of the low-pass or the differentiator of ddqr_source")
         self.est = Estimates()
 
     def reaching_gains(self) -> ReachingGains:
@@ -151,7 +156,34 @@ class SlidingModeFace(ControllerFace):
         """Advance the internal states over h seconds with the last sample held."""
         self.est.advance(self.reach, self.sample.phi, self.sample.s, h)
 
+    def received_accel(self) -> tuple[float, float]:
+        """The remote acceleration the law feeds forward, as ``ddqr_source`` says."""
+        return self._ddqr
+
+    def _filter_accel(self, dt: float) -> None:
+        """Update the fed-forward acceleration at a sample, ``dt`` s after the last."""
+        source = self._ddqr_source
+        if source == ReceivedAcceleration.INPUT:
+            self._ddqr = (self.ddqr_1, self.ddqr_2)
+        elif source == ReceivedAcceleration.ZERO:
+            self._ddqr = (0.0, 0.0)
+        else:
+            inputs = (self.ddqr_1, self.ddqr_2) if source == ReceivedAcceleration.LOW_PASS else (self.dqr_1, self.dqr_2)
+            for f, u in zip(self._accel_filters, inputs):
+                f.update(dt, u)
+            if source == ReceivedAcceleration.LOW_PASS:
+                self._ddqr = tuple(f.y for f in self._accel_filters)
+            else:
+                self._ddqr = tuple(f.rate for f in self._accel_filters)
+
     def initialize(self) -> None:
+        self._ddqr_source = checked(ReceivedAcceleration, self.ddqr_source, "ddqr_source")
+        if self._ddqr_source in (ReceivedAcceleration.LOW_PASS, ReceivedAcceleration.FROM_VELOCITY) \
+                and not self.ddqr_filter > 0.0:
+            raise ValueError(f"ddqr_filter must be positive, got {self.ddqr_filter}")
+        self._accel_filters = (FirstOrder(self.ddqr_filter), FirstOrder(self.ddqr_filter))
+        self._since_sample = 0.0
+        self._filter_accel(0.0)
         self.reach = self.reaching_gains()
         self.net = RbfNetwork(self.rbf_nodes, self.rbf_c0, self.rbf_dc, self.rbf_b)
         self.est = Estimates(W=[[0.0, 0.0] for _ in range(self.rbf_nodes)])
@@ -165,7 +197,10 @@ class SlidingModeFace(ControllerFace):
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         self.advance(step_size)
+        self._since_sample += step_size
         if self.sample_due(current_time + step_size):
+            self._filter_accel(self._since_sample)
+            self._since_sample = 0.0
             self._evaluate()
         return True
 

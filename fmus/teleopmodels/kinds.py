@@ -1,4 +1,4 @@
-"""The enumerations behind the DelayChannel's Integer parameters, defined once.
+"""The enumerations behind the FMUs' Integer parameters, defined once.
 
 Each kind is an :class:`~enum.IntEnum`: the FMU parameter holds its integer value,
 the models compare against the members by name, and :func:`checked` turns a value
@@ -42,6 +42,22 @@ class LossKind(IntEnum):
     NONE = 0
     BERNOULLI = 1
     GILBERT_ELLIOTT = 2
+
+
+class ArmAcceleration(IntEnum):
+    """What the TwoLinkArm publishes as ``ddq`` after ``doStep(t, h)``."""
+
+    END_OF_STEP = 0   #: q'' at t + h with the inputs held (the default)
+    STEP_AVERAGE = 1  #: (q'(t + h) - q'(t)) / h
+
+
+class ReceivedAcceleration(IntEnum):
+    """The remote acceleration a sliding-mode controller feeds forward (eq. (15))."""
+
+    INPUT = 0          #: the ddqr input as received (the default)
+    LOW_PASS = 1       #: ddqr through a first-order low-pass
+    FROM_VELOCITY = 2  #: the filtered derivative of the received velocity dqr
+    ZERO = 3           #: none
 
 
 K = TypeVar("K", bound=IntEnum)

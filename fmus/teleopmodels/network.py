@@ -33,11 +33,12 @@ import heapq
 import random
 from bisect import bisect_right
 from dataclasses import dataclass, field
-from math import exp, expm1, inf
+from math import exp, inf
 from pathlib import Path
 from typing import List, Optional, Sequence, Tuple
 
 from .delay import DelayModel
+from .filters import FirstOrder
 from .kinds import DelayKind, JitterKind, LossKind
 from .timebase import nearest_tick, to_seconds
 
@@ -179,37 +180,39 @@ def arrival_for_profile(model: DelayModel, send: float) -> float:
 @dataclass
 class DelayEstimator:
     """``d'`` and ``d''`` from the accepted packets' delays ``d_k = tau_k - s_k``, by a
-    cascade of two filtered differentiators ``s / (T s + 1)``, ``T = filter_time`` (s):
-
-    * ``d_f`` follows ``d_k`` through a first-order low-pass in arrival time, and
-      ``d'`` is the slope of ``d_f`` over the last interval,
-      ``(d_f,k - d_f,k-1) / dtau = g(dtau) (d_k - d_f,k-1)`` with
-      ``g = (1 - exp(-dtau / T)) / dtau``, exact for a ramp;
-    * ``r_f`` follows that ``d'`` the same way, and ``d''`` is its slope.
-
-    ``g`` tends to ``1 / T`` as ``dtau -> 0``: nothing is divided by the time between
-    two arrivals, which jitter makes as small as it likes. The price is a lag of
-    about ``T`` and a noise gain of ``1 / T`` on the jitter."""
+    cascade of two filtered differentiators ``s / (T s + 1)``, ``T = filter_time`` (s)
+    (:class:`teleopmodels.filters.FirstOrder`): the first follows ``d_k`` in arrival
+    time and its slope is ``d'``; the second follows that ``d'`` and its slope is
+    ``d''``. Nothing is divided by the time between two arrivals, which jitter makes as
+    small as it likes; the price is a lag of about ``T`` and a noise gain of ``1 / T``
+    on the jitter."""
 
     filter_time: float = 0.1
-    rate: float = 0.0
-    accel: float = 0.0
-    d_f: Optional[float] = None
-    r_f: float = 0.0
+    delay: FirstOrder = field(init=False)
+    slope: FirstOrder = field(init=False)
     last_ns: int = 0
 
+    def __post_init__(self) -> None:
+        self.delay = FirstOrder(self.filter_time)
+        self.slope = FirstOrder(self.filter_time, y=0.0)
+
+    @property
+    def rate(self) -> float:
+        """The estimate of ``d'`` (1)."""
+        return self.delay.rate
+
+    @property
+    def accel(self) -> float:
+        """The estimate of ``d''`` (1/s)."""
+        return self.slope.rate
+
     def update(self, tau_ns: int, d_ns: int) -> None:
-        d, T = to_seconds(d_ns), self.filter_time
-        if self.d_f is None:  # the first packet: nothing to differentiate yet
-            self.d_f, self.last_ns = d, tau_ns
-            return
+        first = self.delay.y is None  # the first packet: nothing to differentiate yet
         dt = to_seconds(tau_ns - self.last_ns)
         self.last_ns = tau_ns
-        g = -expm1(-dt / T) / dt if dt > 0.0 else 1.0 / T
-        self.rate = g * (d - self.d_f)
-        self.d_f += self.rate * dt
-        self.accel = g * (self.rate - self.r_f)
-        self.r_f += self.accel * dt
+        self.delay.update(dt, to_seconds(d_ns))
+        if not first:
+            self.slope.update(dt, self.delay.rate)
 
 
 @dataclass
