@@ -132,6 +132,7 @@ def test_the_same_seed_gives_the_same_bits_whatever_the_host_step(fmus):
 def test_every_delivery_is_a_communication_point_of_a_run(fmus, tmp_path):
     doc = json.loads((SCENARIOS / "jitter.json").read_text())
     doc["experiment"]["stop"] = 0.6
+    doc["recording"].pop("interval")  # every communication point
     file = tmp_path / "j.json"
     file.write_text(json.dumps(doc))
     system = load_system(file)

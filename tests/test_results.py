@@ -166,14 +166,16 @@ def test_the_settling_metrics_on_a_constructed_signal(block):
 
 
 def _run_until_rows(out, rows: int, env: dict) -> subprocess.Popen:
-    """The paper scenario in a subprocess, once its CSV holds at least ``rows`` rows."""
+    """The paper scenario in a subprocess, once its CSV holds at least ``rows`` rows and
+    its first Parquet part is written (the writers flush one after the other)."""
     proc = subprocess.Popen([sys.executable, "-m", "orchestrator", "run", str(PAPER), "--out", str(out),
                              "--quiet", "--no-figures", "--format", "csv,parquet"],
                             cwd=PROJECT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 120
     csv = out / "timeseries.csv"
     while time.monotonic() < deadline and proc.poll() is None:
-        if csv.is_file() and csv.read_bytes().count(b"\n") > rows:
+        if csv.is_file() and csv.read_bytes().count(b"\n") > rows \
+                and any((out / "timeseries.parquet.parts").glob("part-*.parquet")):
             return proc
         time.sleep(0.05)
     proc.kill()
