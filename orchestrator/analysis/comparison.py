@@ -16,8 +16,10 @@ both joints together:
   (absolute motion, which ``e`` does not show): ``sqrt(mean of RMS dq^2)`` and the
   largest range of the four (rad/s, rad);
 * RMS torque: ``sqrt(mean of RMS tau^2)`` over the four torques (N m);
+* peak torque: the largest ``|tau|`` of the four (N m);
 * torque total variation: the sum over the four torques (N m);
-* the late slope of ``omega_hat``: the larger of the two sides' (N m/s).
+* the final ``omega_hat`` and ``||W_hat||`` and their late slopes: the larger of the
+  two sides' (N m, 1; N m/s, 1/s).
 """
 from __future__ import annotations
 
@@ -62,9 +64,13 @@ def row(metrics: dict) -> dict[str, float | None]:
         out[f"rms_dq_{w}"] = rms([j["quiet"][w]["rms_dq"] for j in joints])
         out[f"p2p_q_{w}"] = max(j["quiet"][w]["peak_to_peak_q"] for j in joints)
     out["rms_tau"] = rms([j["rms_torque"] for j in joints])
+    out["peak_tau"] = max(j["peak_torque"] for j in joints)
     out["tv_tau"] = sum(j["torque_total_variation"] for j in joints)
-    slopes = [side["late_slope"]["omega_hat"] for side in metrics["sides"].values()]
-    out["omega_slope"] = None if None in slopes else max(slopes)
+    sides = list(metrics["sides"].values())
+    for name, final, key in (("omega", "final_omega_hat", "omega_hat"), ("w", "final_W_norm", "W_norm")):
+        out[f"{name}_final"] = max(side[final] for side in sides)
+        slopes = [side["late_slope"][key] for side in sides]
+        out[f"{name}_slope"] = None if None in slopes else max(slopes)
     return out
 
 
@@ -78,8 +84,12 @@ _HEADINGS = {
     "presettle_": ("abs(e) stays < {} rad until the first force after", "|e|<{} pre-force", "s"),
     "rms_dq_": ("RMS dq {} s", "RMS dq {}", "rad/s"),
     "p2p_q_": ("peak-to-peak q {} s", "p-p q {}", "rad"),
+    "omega_final": ("final omega_hat{}", "omega_hat{}", "N m"),
     "omega_slope": ("omega_hat late slope{}", "omega' late{}", "N m/s"),
+    "w_final": ("final norm W_hat{}", "|W_hat|{}", "1"),
+    "w_slope": ("norm W_hat late slope{}", "|W|' late{}", "1/s"),
     "rms_tau": ("RMS tau{}", "RMS tau{}", "N m"),
+    "peak_tau": ("peak abs(tau){}", "peak |tau|{}", "N m"),
     "tv_tau": ("TV tau{}", "TV tau{}", "N m"),
 }
 
