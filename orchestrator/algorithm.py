@@ -60,7 +60,12 @@ MAX_INIT_SWEEPS = 10
 
 
 class RunInterrupted(RuntimeError):
-    """The run was asked to stop (a signal) before its stop time."""
+    """The run was asked to stop (a signal) before its stop time; ``signal`` is the
+    signal's number (0 if none)."""
+
+    def __init__(self, message: str, signal: int = 0) -> None:
+        super().__init__(message)
+        self.signal = signal
 
 
 @dataclass
@@ -98,12 +103,15 @@ class MasterAlgorithm:
         self.stages = coupling.stages(system)
         self.layout = ValueLayout.of(system, [name for obs in self.observers for name in obs.needs])
         self._halt = [False]
+        self._signal = 0
         #: the tick reached and the steps taken so far (kept when a run fails)
         self.ticks, self.steps = system.experiment.start, 0
 
-    def request_stop(self) -> None:
-        """End the run after the step in progress (safe from a signal handler)."""
+    def request_stop(self, signal: int = 0) -> None:
+        """End the run after the step in progress (safe from a signal handler; the
+        signal's number goes into the :class:`RunInterrupted` raised)."""
         self._halt[0] = True
+        self._signal = signal
 
     def _stage_plan(self, execution: Execution, fmu_time: dict[str, float] | None = None):
         """Per stage: the input fills and the raw FMI calls of the hot loop (timed
@@ -167,7 +175,7 @@ class MasterAlgorithm:
                     started.append(obs)
                 self._step_loop(self._stage_plan(execution, fmu_time), execution.values)
                 if self._halt[0]:
-                    raise RunInterrupted(f"interrupted at t = {to_seconds(self.ticks):.9g} s")
+                    raise RunInterrupted(f"interrupted at t = {to_seconds(self.ticks):.9g} s", self._signal)
                 for s in execution.slaves.values():
                     s.terminate()
             except BaseException as exc:

@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+import signal
 import statistics
 from pathlib import Path
 
@@ -174,7 +175,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except RunInterrupted as exc:
         console.print(f"[red]{exc}[/red]; the results of the steps so far are in the results folder", highlight=False)
-        return 130
+        return 128 + (exc.signal or signal.SIGINT)  # the shell's convention: 130 for SIGINT, 143 for SIGTERM
     except (SlaveError, BuildError, StudyFailed) as exc:
         console.print(f"[red]error:[/red] {exc}", highlight=False)
         if args.command in ("run", "compare"):

@@ -88,7 +88,7 @@ def _stop_on_signals(algorithm: MasterAlgorithm) -> Iterator[None]:
         yield
         return
     signals = (signal.SIGINT, signal.SIGTERM)
-    previous = {s: signal.signal(s, lambda *_: algorithm.request_stop()) for s in signals}
+    previous = {s: signal.signal(s, lambda signum, _: algorithm.request_stop(signum)) for s in signals}
     try:
         yield
     finally:

@@ -189,27 +189,27 @@ def complete_csv(tmp_path_factory, fmus):
     return (out / "timeseries.csv").read_bytes()
 
 
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL], ids=["SIGINT", "SIGTERM", "SIGKILL"])
 def test_a_killed_run_leaves_the_rows_up_to_its_last_flush(tmp_path, complete_csv, sig):
     out, tmp = tmp_path / "out", tmp_path / "tmp"
     tmp.mkdir()
     proc = _run_until_rows(out, 5000, {**os.environ, "TMPDIR": str(tmp)})
     proc.send_signal(sig)
     _, stderr = proc.communicate(timeout=60)
-    assert proc.returncode == (130 if sig == signal.SIGTERM else -signal.SIGKILL), stderr
+    assert proc.returncode == {signal.SIGINT: 130, signal.SIGTERM: 143, signal.SIGKILL: -9}[sig], stderr
 
     text = (out / "timeseries.csv").read_bytes()
     assert text.endswith(b"\n") and 5000 < text.count(b"\n") < 30002  # whole rows, not the whole run
     assert complete_csv.startswith(text)  # every row as the complete run has it
     header, rows = _csv(out / "timeseries.csv")
-    parquet_dir = out / "timeseries.parquet" if sig == signal.SIGTERM else out / "timeseries.parquet.parts"
+    parquet_dir = out / "timeseries.parquet.parts" if sig == signal.SIGKILL else out / "timeseries.parquet"
     table = pd.read_parquet(parquet_dir)
     assert 0 < len(table) <= len(rows) and _same_bits(table[header].to_numpy(), rows[:len(table)])
     run = json.loads((out / "run.json").read_text())
-    if sig == signal.SIGTERM:  # stopped after its step: every file closed, no temporary folder left
+    if sig != signal.SIGKILL:  # stopped after its step: every file closed, no temporary folder left
         assert len(table) == len(rows) and run["status"] == "interrupted"
         assert run["time_reached"] == rows[-1, 0] and run["steps"] == len(rows) - 1
-        assert "interrupted at t = " in stderr.decode()
+        assert "interrupted at t = " in stderr.decode() and "fmi2" not in stderr.decode()  # not an FMU's fault
         assert json.loads((out / "metrics.json").read_text())["time_span"] == [0.0, rows[-1, 0]]
         assert not list(tmp.iterdir())
     else:
