@@ -17,8 +17,8 @@ from . import build, container, coupling, ssp, writers
 from .algorithm import RunInterrupted
 from .analysis import comparison
 from .build import BuildError
-from .files import write_atomically
-from .run import RESULTS, load_system, run_scenario, simulate
+from .files import FolderInUse, write_atomically
+from .run import load_system, results_folder, run_scenario, simulate
 from .scenario import ScenarioError, with_overrides
 from .slave import SlaveError
 from .study import load_study, run_study, variant_system
@@ -121,7 +121,7 @@ def _compare(args, console: Console) -> Path:
     overrides = {"stop": args.stop, "step": args.step, "record_interval": args.record_interval, "formats": args.format}
     first = next(iter(study.variants.values()))
     with_overrides(variant_system(study, first), **overrides)  # a bad option fails here, not in every worker
-    out = args.out or RESULTS / args.study.stem
+    out = args.out or results_folder(args.study)
     labels = {name: v.label for name, v in study.variants.items()}
     with Progress(TextColumn("{task.description:<12}"), BarColumn(), TaskProgressColumn(), TimeElapsedColumn(),
                   console=console, disable=not console.is_terminal) as bars:
@@ -154,7 +154,7 @@ def main(argv: list[str] | None = None) -> int:
             console.print(f"built: {', '.join(built)}" if built else "all FMUs up to date")
         elif args.command == "run":
             system = load_system(args.scenario, args.stop, args.step, args.coupling, args.record_interval, args.format)
-            out = args.out or RESULTS / args.scenario.stem
+            out = args.out or results_folder(args.scenario)
             run_scenario(system, out, figures_on=not args.no_figures, quiet=args.quiet)
             console.print(f"results written to {out}")
         elif args.command == "export-ssp":
@@ -176,6 +176,9 @@ def main(argv: list[str] | None = None) -> int:
     except RunInterrupted as exc:
         console.print(f"[red]{exc}[/red]; the results of the steps so far are in the results folder", highlight=False)
         return 128 + (exc.signal or signal.SIGINT)  # the shell's convention: 130 for SIGINT, 143 for SIGTERM
+    except FolderInUse as exc:
+        console.print(f"[red]error:[/red] {exc}", highlight=False)
+        return 1
     except (SlaveError, BuildError, StudyFailed) as exc:
         console.print(f"[red]error:[/red] {exc}", highlight=False)
         if args.command in ("run", "compare"):

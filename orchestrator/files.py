@@ -9,11 +9,13 @@ usual umask), not ``mkstemp``'s ``0600``.
 """
 from __future__ import annotations
 
+import fcntl
 import os
+import shutil
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator
+from typing import Iterable, Iterator
 
 
 def _umask() -> int:
@@ -53,3 +55,35 @@ def create_streamed(path: Path):
     with replacing(path) as tmp:
         f = open(tmp, "ab")  # noqa: SIM115 - handed to the caller, who closes it
     return f
+
+
+class FolderInUse(RuntimeError):
+    """Another process holds the lock of a results folder."""
+
+
+@contextmanager
+def locked(folder: Path) -> Iterator[None]:
+    """Hold ``folder/.lock`` (an advisory ``flock``) for as long as the block runs, so
+    two runs never write into one folder at once; :class:`FolderInUse` if another
+    process holds it. The lock goes with the process, so a killed run leaves none."""
+    folder.mkdir(parents=True, exist_ok=True)
+    fd = os.open(folder / ".lock", os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o666 & ~_umask())
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise FolderInUse(f"{folder} is in use by another run") from None
+        yield
+    finally:
+        os.close(fd)
+
+
+def clear(folder: Path, patterns: Iterable[str]) -> None:
+    """Remove what an earlier run left in ``folder`` under the glob ``patterns`` (files,
+    symlinks and folders; never anything a link points to)."""
+    for pattern in patterns:
+        for path in folder.glob(pattern):
+            if path.is_dir() and not path.is_symlink():
+                shutil.rmtree(path)
+            else:
+                path.unlink()

@@ -9,6 +9,7 @@ run after the step in progress, with every result of the steps so far written.
 """
 from __future__ import annotations
 
+import io
 import json
 import logging
 import signal
@@ -26,11 +27,11 @@ from .algorithm import MasterAlgorithm, RunInterrupted, RunStats
 from .analysis import figures
 from .analysis.metrics import MetricsObserver
 from .analysis.summary import print_summary
-from .files import write_atomically
+from .files import clear, create_streamed, locked, write_atomically
 from .observers import Observer
 from .observers.progress import terminal_progress
 from .observers.recorder import Recorder
-from .scenario import System, load, with_overrides
+from .scenario import ScenarioError, System, load, with_overrides
 from .writers import FORMATS, Column
 from .writers.memory import Table
 
@@ -96,8 +97,22 @@ def _stop_on_signals(algorithm: MasterAlgorithm) -> Iterator[None]:
             signal.signal(s, handler)
 
 
+#: What a run writes into its folder (and removes, from an earlier run, when it starts).
+RESULT_FILES = ("run.json", "run.log", "metrics.json", "fig*_*.png", "timeseries.*")
+
+
+def results_folder(file: Path) -> Path:
+    """``results/<name of the scenario or study file>``; a name that is no folder name
+    (``.``, ``..``, empty) is a :class:`ScenarioError` (give ``--out``)."""
+    name = Path(file).stem
+    if name in ("", ".", "..") or "/" in name or "\\" in name:
+        raise ScenarioError(file, "$", f"the file name gives no results folder name ('{name}'): give --out")
+    return RESULTS / name
+
+
 def _log_to(path: Path) -> logging.Handler:
-    handler = logging.FileHandler(path, mode="w")
+    # a new file moved into place: a symlink planted at run.log is replaced, not followed
+    handler = logging.StreamHandler(io.TextIOWrapper(create_streamed(path), encoding="utf-8", write_through=True))
     handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
     handler.setLevel(logging.DEBUG)
     LOG.setLevel(logging.DEBUG)
@@ -111,7 +126,13 @@ def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool
     scenario has no analysis section) and the run's figures. A failure or an interrupt
     propagates after every result of the steps so far is written. ``origin`` goes
     into run.json (where a scenario built by a study came from)."""
-    out.mkdir(parents=True, exist_ok=True)
+    with locked(out):
+        clear(out, RESULT_FILES)  # nothing of an earlier run survives beside this one
+        return _run_into(system, out, figures_on, quiet, observers, origin)
+
+
+def _run_into(system: System, out: Path, figures_on: bool, quiet: bool, observers: Sequence[Observer],
+              origin: dict | None) -> tuple[dict | None, RunStats]:
     handler = _log_to(out / "run.log")
     record = provenance.provenance(system, sys.argv)
     if origin:
@@ -159,6 +180,7 @@ def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool
     finally:
         LOG.removeHandler(handler)
         handler.close()
+        handler.stream.close()
 
 
 def _write_metrics(out: Path, metrics: MetricsObserver) -> dict:

@@ -65,10 +65,12 @@ def test_rollback_and_replay_give_the_same_bits(fmus, case):
     c.close()
 
 
-def test_a_rolled_back_recorder_forgets_the_undone_steps(fmus, tmp_path):
+def test_a_rolled_back_recorder_forgets_the_undone_steps(fmus, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # the Recorder writes below the working directory
+
     def recording(rollback: bool) -> str:
         path = tmp_path / f"rec_{rollback}.csv"
-        c = Single(fmus["Recorder"], {"file": str(path)})
+        c = Single(fmus["Recorder"], {"file": path.name})
         inputs = _inputs(c)
         c.set_many(inputs[0])
         c.start()
@@ -86,3 +88,32 @@ def test_a_rolled_back_recorder_forgets_the_undone_steps(fmus, tmp_path):
     straight = recording(False)
     assert len(straight.splitlines()) == STEPS + 1
     assert recording(True) == straight
+
+
+def test_a_crafted_state_runs_no_code_and_is_refused(fmus, tmp_path):
+    """A byte string that would run a command when unpickled (the classic os.system
+    reduce) is refused by fmi2DeSerializeFMUstate, and the command never runs. Each
+    refusal is an fmi2Fatal, after which pythonfmu has released the instance: every
+    blob gets an instance of its own, left alone afterwards."""
+    import pickle
+
+    marker = tmp_path / "pwned"
+
+    class Payload:
+        def __reduce__(self):
+            import os
+            return os.system, (f"touch {marker}",)
+
+    for blob in (pickle.dumps(Payload(), protocol=pickle.HIGHEST_PROTOCOL),
+                 pickle.dumps({"F_1": Payload()}, protocol=0), b"not a pickle"):
+        c = Single(fmus["Operator"])
+        c.start()
+        with pytest.raises(Exception, match="fmi2DeSerializeFMUstate"):
+            c.slave._fmu.deSerializeFMUstate(blob)
+        c.slave.failed = True  # released by pythonfmu: not to be freed
+    assert not marker.exists()
+    c = Single(fmus["Operator"])  # a genuine state still restores
+    c.start()
+    fmu = c.slave._fmu
+    fmu.setFMUstate(fmu.deSerializeFMUstate(fmu.serializeFMUstate(fmu.getFMUstate())))
+    c.close()

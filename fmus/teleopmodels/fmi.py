@@ -21,11 +21,17 @@ Conventions every FMU here follows (the master algorithm relies on them):
 * ``fmi2GetFMUstate`` / ``fmi2SetFMUstate`` save and restore the whole instance:
   every variable and every internal state (integrators, sample histories, adaptive
   weights), and ``fmi2SerializeFMUstate`` turns such a state into bytes (pickle).
+  ``fmi2DeSerializeFMUstate`` reads them back with :class:`StateUnpickler`, which
+  builds only plain data and this package's own classes: a crafted byte string
+  cannot name a function to call, so restoring a state never runs foreign code.
 """
 from __future__ import annotations
 
+import builtins
 import copy
+import io
 import pickle
+import random
 import types
 from operator import attrgetter
 from typing import Any, ClassVar, Dict, List
@@ -43,6 +49,28 @@ _TYPES = {float: Real, int: Integer, bool: Boolean, str: String}
 #: and the lookup caches, which the instance rebuilds on demand.
 _NOT_STATE = frozenset({"vars", "instance_name", "resources", "visible", "log_queue", "guid", "logger",
                         "units", "_name_cache", "_getter_cache"})
+
+
+#: The built-in types a serialized state may contain (data only: no callables).
+_STATE_BUILTINS = frozenset({"object", "list", "dict", "tuple", "set", "frozenset", "float", "int", "bool",
+                             "str", "bytes", "bytearray", "complex", "slice", "range"})
+
+
+class StateUnpickler(pickle.Unpickler):
+    """Unpickles an FMU state: plain built-in data, ``random.Random`` (the packet
+    network's stream) and the classes (types, not functions) of this package; any
+    other global a byte string names is refused with :class:`pickle.UnpicklingError`."""
+
+    def find_class(self, module: str, name: str):
+        if module == "builtins" and name in _STATE_BUILTINS:
+            return getattr(builtins, name)
+        if module == "random" and name == "Random":
+            return random.Random
+        if module.split(".")[0] == __name__.split(".")[0]:
+            found = super().find_class(module, name)
+            if isinstance(found, type):
+                return found
+        raise pickle.UnpicklingError(f"an FMU state may not contain {module}.{name}")
 
 
 def attribute_name(name: str) -> str:
@@ -166,7 +194,10 @@ class FmuFace(Fmi2Slave):
 
     @staticmethod
     def _fmu_state_from_bytes(state: bytes) -> Dict[str, Any]:
-        return pickle.loads(state)  # noqa: S301 - bytes this FMU produced itself
+        restored = StateUnpickler(io.BytesIO(state)).load()
+        if not isinstance(restored, dict):
+            raise pickle.UnpicklingError("an FMU state is a dict of attributes")
+        return restored
 
 
 def snap_to_event(t_end: float, event: float) -> float:
