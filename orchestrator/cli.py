@@ -33,6 +33,19 @@ def _experiment_args(p: argparse.ArgumentParser, stop: bool = True, scheme: bool
         p.add_argument("--coupling", choices=list(coupling.SCHEMES), help="override the coupling scheme")
 
 
+def _positive(kind):
+    """An argparse type: a number of ``kind`` greater than zero."""
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+        if not value > 0 or value != value or value == float("inf"):
+            raise argparse.ArgumentTypeError(f"must be positive and finite, got {text}")
+        return value
+    return parse
+
+
 def _formats(text: str) -> list[str]:
     """``csv,parquet`` -> ``["csv", "parquet"]``, every name a known format."""
     names = [f.strip() for f in text.split(",") if f.strip()]
@@ -63,7 +76,7 @@ def _parser() -> argparse.ArgumentParser:
     cmp.add_argument("--stop", type=float, help="override the stop time of every variant (s)")
     cmp.add_argument("--step", type=float, help="override the nominal communication step of every variant (s)")
     _recording_args(cmp)
-    cmp.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+    cmp.add_argument("--jobs", type=_positive(int), default=os.cpu_count() or 1,
                      help="parallel processes (default: the number of cores; 1 runs here, one after the other)")
     cmp.add_argument("--out", type=Path, help="results folder (default results/<study name>)")
     exp = sub.add_parser("export-ssp", help="write a scenario's system as an SSP 1.0 package")
@@ -75,14 +88,14 @@ def _parser() -> argparse.ArgumentParser:
     tr = sub.add_parser("make-trace", help="write the synthetic delay trace (teleopmodels.network.synthetic_trace)")
     tr.add_argument("out", type=Path, help="CSV to write (send_time,delay)")
     tr.add_argument("--seed", type=int, default=2026, help="random seed (default 2026, the bundled trace's)")
-    tr.add_argument("--duration", type=float, default=30.0, help="length (s, default 30)")
-    tr.add_argument("--period", type=float, default=0.001, help="time between packets (s, default 0.001)")
+    tr.add_argument("--duration", type=_positive(float), default=30.0, help="length (s, default 30)")
+    tr.add_argument("--period", type=_positive(float), default=0.001, help="time between packets (s, default 0.001)")
     b = sub.add_parser("build", help="build the project's FMUs into build/fmus/ (only stale ones unless --force)")
     b.add_argument("models", nargs="*", choices=[[]] + list(build.MODELS), help="models to build (default all)")
     b.add_argument("--force", action="store_true", help="rebuild even if up to date")
     bench = sub.add_parser("bench", help="time repeated runs of a scenario (nothing written)")
     _experiment_args(bench)
-    bench.add_argument("--runs", type=int, default=5, help="timed runs (default 5)")
+    bench.add_argument("--runs", type=_positive(int), default=5, help="timed runs (default 5)")
     return parser
 
 

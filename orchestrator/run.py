@@ -125,62 +125,66 @@ def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool
     """Run and write every result file into ``out``; returns the metrics (None if the
     scenario has no analysis section) and the run's figures. A failure or an interrupt
     propagates after every result of the steps so far is written. ``origin`` goes
-    into run.json (where a scenario built by a study came from)."""
-    with locked(out):
-        clear(out, RESULT_FILES)  # nothing of an earlier run survives beside this one
-        return _run_into(system, out, figures_on, quiet, observers, origin)
-
-
-def _run_into(system: System, out: Path, figures_on: bool, quiet: bool, observers: Sequence[Observer],
-              origin: dict | None) -> tuple[dict | None, RunStats]:
-    handler = _log_to(out / "run.log")
+    into run.json (where a scenario built by a study came from). The observers and the
+    algorithm are made first, so a scenario they cannot serve is refused before
+    anything is written."""
     record = provenance.provenance(system, sys.argv)
     if origin:
         record["origin"] = origin
     ex, rec = system.experiment, system.recording
-    try:
-        write_atomically(out / "run.json", json.dumps(record, indent=2) + "\n")
-        writers = [FORMATS[f](out) for f in rec.formats]
-        watchers: list[Observer] = [Recorder(columns(system, rec.columns), writers, ex.start, ex.stop, rec.interval,
-                                             {"run.json": json.dumps(record)})]
-        metrics = MetricsObserver(system) if system.analysis else None
-        table = None
-        if metrics:
-            watchers.append(metrics)
-            if figures_on:
-                figure_recorder, table = table_recorder(system, figures.columns(system.analysis))
-                watchers.append(figure_recorder)
-        watchers += observers
-        if not quiet:
-            watchers.append(terminal_progress(system.file.stem, ex.start, ex.stop))
-        algorithm = MasterAlgorithm(system, watchers)
-        wall0 = time.perf_counter()
+    writers = [FORMATS[f](out) for f in rec.formats]
+    watchers: list[Observer] = [Recorder(columns(system, rec.columns), writers, ex.start, ex.stop, rec.interval,
+                                         {"run.json": json.dumps(record)})]
+    metrics = MetricsObserver(system) if system.analysis else None
+    table = None
+    if metrics:
+        watchers.append(metrics)
+        if figures_on:
+            figure_recorder, table = table_recorder(system, figures.columns(system.analysis))
+            watchers.append(figure_recorder)
+    watchers += observers
+    if not quiet:
+        watchers.append(terminal_progress(system.file.stem, ex.start, ex.stop))
+    algorithm = MasterAlgorithm(system, watchers)
+    with locked(out):
+        clear(out, RESULT_FILES)  # nothing of an earlier run survives beside this one
+        handler = _log_to(out / "run.log")
         try:
-            with _stop_on_signals(algorithm):
-                stats = algorithm.run()
-        except BaseException as exc:
-            status = "interrupted" if isinstance(exc, (RunInterrupted, KeyboardInterrupt)) else "failed"
-            write_atomically(out / "run.json", json.dumps(provenance.ended(
-                record, status, algorithm.steps, to_seconds(algorithm.ticks), time.perf_counter() - wall0, exc),
-                indent=2) + "\n")
-            if metrics and metrics.started:
-                _write_metrics(out, metrics)  # of the steps done
-            raise
-        LOG.info("%d steps in %.3f s", stats.steps, stats.wall_time)
+            stats = _run(algorithm, out, record, metrics)
+            if not metrics:
+                return None, stats
+            result = _write_metrics(out, metrics)
+            if table is not None:
+                figures.write_figures(out, system.analysis, *table.table(), table.columns)
+            if not quiet:
+                print_summary(result, stats.steps, stats.wall_time)
+            return result, stats
+        finally:
+            LOG.removeHandler(handler)
+            handler.close()
+            handler.stream.close()
+
+
+def _run(algorithm: MasterAlgorithm, out: Path, record: dict, metrics: MetricsObserver | None) -> RunStats:
+    """The run itself, with run.json written before and after (and the metrics of the
+    steps done when it fails)."""
+    write_atomically(out / "run.json", json.dumps(record, indent=2) + "\n")
+    wall0 = time.perf_counter()
+    try:
+        with _stop_on_signals(algorithm):
+            stats = algorithm.run()
+    except BaseException as exc:
+        status = "interrupted" if isinstance(exc, (RunInterrupted, KeyboardInterrupt)) else "failed"
         write_atomically(out / "run.json", json.dumps(provenance.ended(
-            record, "complete", stats.steps, to_seconds(stats.stop_ticks), stats.wall_time), indent=2) + "\n")
-        if not metrics:
-            return None, stats
-        result = _write_metrics(out, metrics)
-        if table is not None:
-            figures.write_figures(out, system.analysis, *table.table(), table.columns)
-        if not quiet:
-            print_summary(result, stats.steps, stats.wall_time)
-        return result, stats
-    finally:
-        LOG.removeHandler(handler)
-        handler.close()
-        handler.stream.close()
+            record, status, algorithm.steps, to_seconds(algorithm.ticks), time.perf_counter() - wall0, exc),
+            indent=2) + "\n")
+        if metrics and metrics.started:
+            _write_metrics(out, metrics)  # of the steps done
+        raise
+    LOG.info("%d steps in %.3f s", stats.steps, stats.wall_time)
+    write_atomically(out / "run.json", json.dumps(provenance.ended(
+        record, "complete", stats.steps, to_seconds(stats.stop_ticks), stats.wall_time), indent=2) + "\n")
+    return stats
 
 
 def _write_metrics(out: Path, metrics: MetricsObserver) -> dict:

@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import fnmatch
 import json
+import math
 import re
 from dataclasses import dataclass, field
 from importlib import resources
@@ -120,8 +121,11 @@ class System:
 
 
 def ticks(file: Path | str, path: str, seconds: float) -> int:
-    """``seconds`` as ticks; a value that is not whole ticks is a :class:`ScenarioError`
-    at ``path`` (a JSON path, or the command-line option that gave it)."""
+    """``seconds`` as ticks; a value that is not finite or not whole ticks is a
+    :class:`ScenarioError` at ``path`` (a JSON path, or the command-line option that
+    gave it)."""
+    if not math.isfinite(seconds):
+        raise ScenarioError(file, path, f"{seconds!r} is not a finite time")
     try:
         return to_ticks(seconds)
     except NotWholeTicks as exc:
@@ -159,8 +163,11 @@ def with_overrides(system: System, stop: float | None = None, step: float | None
             raise ScenarioError(system.file, "--format", f"unknown result format '{(unknown or [''])[0]}' "
                                 f"(known: {', '.join(writers.FORMATS)})")
         recording["formats"] = tuple(dict.fromkeys(formats))
-    return dataclasses.replace(system, experiment=dataclasses.replace(ex, **changes),
-                               recording=dataclasses.replace(rec, **recording))
+    new = dataclasses.replace(ex, **changes)
+    if (new.stop - new.start) // new.step > MAX_STEPS:
+        raise ScenarioError(system.file, "--stop" if stop is not None else "--step",
+                            f"more than {MAX_STEPS} steps of the nominal step")
+    return dataclasses.replace(system, experiment=new, recording=dataclasses.replace(rec, **recording))
 
 
 def _interval(file: Path | str, path: str, seconds: float) -> int:
@@ -170,20 +177,38 @@ def _interval(file: Path | str, path: str, seconds: float) -> int:
     return interval
 
 
+#: The longest slice ``name[a:b]`` a connection may give (elements).
+MAX_SLICE = 10_000
+#: The most communication steps a scenario may ask for at its nominal step.
+MAX_STEPS = 10**9
+_INT32 = (-2**31, 2**31 - 1)
+
+
 def expand(ref: str) -> list[str]:
-    """``inst.q[1:2]`` -> ``[inst.q[1], inst.q[2]]``; other references unchanged."""
+    """``inst.q[1:2]`` -> ``[inst.q[1], inst.q[2]]``; other references unchanged. A
+    reversed or too long slice is a ValueError."""
     m = _SLICE.match(ref)
     if not m:
         return [ref]
     a, b = int(m["a"]), int(m["b"])
+    if b < a:
+        raise ValueError(f"'{ref}' is a reversed slice")
+    if b - a + 1 > MAX_SLICE:
+        raise ValueError(f"'{ref}' has more than {MAX_SLICE} elements")
     return [f"{m['base']}[{i}]" for i in range(a, b + 1)]
+
+
+def matches(name: str, pattern: str) -> bool:
+    """Whether the output ``name`` is what a recording ``pattern`` names: the name
+    itself (``master_plant.q[1]``, whose brackets are no character class), or a glob."""
+    return name == pattern or fnmatch.fnmatchcase(name, pattern)
 
 
 def _typed(value, kind: str) -> bool:
     if kind == "Real":
-        return isinstance(value, (int, float)) and not isinstance(value, bool)
-    if kind in ("Integer", "Enumeration"):
-        return isinstance(value, int) and not isinstance(value, bool)
+        return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    if kind in ("Integer", "Enumeration"):  # FMI 2.0 Integers are 32-bit: a larger value would wrap
+        return isinstance(value, int) and not isinstance(value, bool) and _INT32[0] <= value <= _INT32[1]
     if kind == "Boolean":
         return isinstance(value, bool)
     return isinstance(value, str)
@@ -192,12 +217,26 @@ def _typed(value, kind: str) -> bool:
 def read_json(file: Path) -> dict:
     """Parse a JSON file; a missing or malformed file is a :class:`ScenarioError`."""
     try:
-        doc = json.loads(file.read_text())
+        doc = json.loads(file.read_text(encoding="utf-8"), parse_constant=_no_constant)
     except FileNotFoundError:
         raise ScenarioError(file, "$", "file not found") from None
+    except IsADirectoryError:
+        raise ScenarioError(file, "$", "a folder, not a file") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(file, "$", f"not UTF-8 text (byte {exc.start})") from None
     except json.JSONDecodeError as exc:
         raise ScenarioError(file, "$", f"not valid JSON: {exc.msg} at line {exc.lineno}, column {exc.colno}") from None
+    except ValueError as exc:  # NaN or Infinity
+        raise ScenarioError(file, "$", str(exc)) from None
+    except RecursionError:
+        raise ScenarioError(file, "$", "nested too deeply") from None
+    if not isinstance(doc, dict):
+        raise ScenarioError(file, "$", "must be a JSON object")
     return doc
+
+
+def _no_constant(name: str):
+    raise ValueError(f"not valid JSON: {name} is not a number JSON knows")
 
 
 def _rules(schema: str) -> dict:
@@ -240,7 +279,10 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
             fmu = (file.parent / spec["fmu"]).resolve()
             if fmu.suffix != ".fmu" or not fmu.is_file():
                 raise ScenarioError(file, f"{where}.fmu", f"'{spec['fmu']}' is neither a model of this project nor an .fmu file")
-        md = read_model_description(str(fmu), validate=False)
+        try:
+            md = read_model_description(str(fmu), validate=False)
+        except Exception as exc:  # noqa: BLE001 - not a zip, no or a broken modelDescription.xml
+            raise ScenarioError(file, f"{where}.fmu", f"{fmu.name} is not a readable FMU: {exc}") from None
         if md.coSimulation is None:
             raise ScenarioError(file, f"{where}.fmu", f"{fmu.name} is not a co-simulation FMU")
         inst = Instance(name, fmu, md, {v.name: v for v in md.modelVariables})
@@ -270,7 +312,10 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
     connections: list[Connection] = []
     fed: dict[str, str] = {}
     for i, (src, dst) in enumerate(doc["connections"]):
-        srcs, dsts = expand(src), expand(dst)
+        try:
+            srcs, dsts = expand(src), expand(dst)
+        except ValueError as exc:
+            raise ScenarioError(file, f"$.connections[{i}]", str(exc)) from None
         if len(srcs) != len(dsts):
             raise ScenarioError(file, f"$.connections[{i}]", f"'{src}' has {len(srcs)} elements, '{dst}' has {len(dsts)}")
         for s_ref, d_ref in zip(srcs, dsts):
@@ -293,6 +338,8 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
         raise ScenarioError(file, "$.experiment.stop", "stop must be after start")
     if not 0 < min_step <= step:
         raise ScenarioError(file, "$.experiment.min_step", "min_step must be positive and at most step")
+    if (stop - start) // step > MAX_STEPS:
+        raise ScenarioError(file, "$.experiment.stop", f"more than {MAX_STEPS} steps of the nominal step")
     experiment = Experiment(start, stop, step, min_step, ex.get("coupling", schemes.DEFAULT),
                             ex.get("variable_step", True))
 
@@ -301,7 +348,7 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
     recorded: list[tuple[str, str]] = []
     patterns = rec.get("variables", ["*"])
     for j, pattern in enumerate(patterns):
-        hits = [o for o in all_outputs if fnmatch.fnmatchcase(f"{o[0]}.{o[1]}", pattern)]
+        hits = [o for o in all_outputs if matches(f"{o[0]}.{o[1]}", pattern)]
         if not hits:
             raise ScenarioError(file, f"$.recording.variables[{j}]", f"'{pattern}' matches no Real output")
         recorded += [o for o in hits if o not in recorded]

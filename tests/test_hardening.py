@@ -90,3 +90,87 @@ def test_the_recorder_writes_an_ordinary_file(fmus, tmp_path, monkeypatch):
     c.close()
     assert stat.S_IMODE((tmp_path / "rec.csv").stat().st_mode) == 0o644
     assert (tmp_path / "rec.csv").read_text().splitlines()[1].startswith("0.0,")
+
+
+def _scenario(tmp_path, change, name="s.json"):
+    doc = json.loads(PAPER.read_text())
+    change(doc)
+    path = tmp_path / name
+    path.write_text(json.dumps(doc))
+    return path
+
+
+BAD_INPUT = {
+    "an Integer beyond 32 bits": (lambda d: d["instances"]["master_plant"]["parameters"].update({"substeps": 2**32 + 1}),
+                                  "$.instances.master_plant.parameters['substeps']", "is Integer, got 4294967297"),
+    "a reversed slice": (lambda d: d["connections"].append(["nobody.q[2:1]", "ghost.u[2:1]"]),
+                         "$.connections[28]", "reversed slice"),
+    "a slice too long": (lambda d: d["connections"].append(["master_plant.q[1:3000000]", "x.u[1:3000000]"]),
+                         "$.connections[28]", "more than 10000 elements"),
+    "a self-loop on a feedthrough FMU": (lambda d: d.update({"instances": {"e": {"fmu": "Environment"}},
+                                                              "connections": [["e.F[1]", "e.q[1]"]], "recording": {}})
+                                         or d.pop("analysis"), "$.connections", "feeds its own input"),
+    "a stop that needs too many steps": (lambda d: d["experiment"].update({"stop": 1e300}),
+                                         "$.experiment.stop", "more than 1000000000 steps"),
+    "a Real parameter that is not finite": (lambda d: d["instances"]["master_plant"]["parameters"].update({"m1": 1e400}),
+                                            "$", "Infinity is not a number JSON knows"),
+    "an analysis role naming the wrong instance": (lambda d: d["analysis"]["master"].update({"controller": "master_plant"}),
+                                                   "$.analysis", "is needed (recording or analysis) but is no Real output"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_INPUT))
+def test_bad_input_is_refused_before_anything_runs_with_exit_2(tmp_path, fmus, case):
+    change, path, message = BAD_INPUT[case]
+    file = _scenario(tmp_path, change)
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "orchestrator", "run", str(file), "--out", str(out), *SHORT],
+                          cwd=PROJECT, capture_output=True, text=True, timeout=120)
+    err = " ".join(proc.stderr.split())
+    assert proc.returncode == 2, err
+    assert f"{file}: {path}: " in err and message in err and "Traceback" not in err
+    assert not out.exists()  # refused before anything was written
+
+
+@pytest.mark.parametrize("content, message", [
+    (b"\xff\xfe{}", "not UTF-8 text"), (b"[" * 100_000 + b"]" * 100_000, "nested too deeply"),
+    (b"[1, 2]", "must be a JSON object"), (b'{"instances": NaN}', "NaN is not a number JSON knows")])
+def test_a_file_that_is_no_scenario_is_refused_with_its_reason(tmp_path, content, message):
+    file = tmp_path / "s.json"
+    file.write_bytes(content)
+    proc = subprocess.run([sys.executable, "-m", "orchestrator", "run", str(file)], cwd=PROJECT,
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and message in " ".join(proc.stderr.split()) and "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize("make", ["not a zip", "no model description", "a broken model description"])
+def test_an_fmu_file_that_is_no_fmu_is_refused(tmp_path, make):
+    import zipfile
+    fmu = tmp_path / "Bad.fmu"
+    if make == "not a zip":
+        fmu.write_bytes(b"hello")
+    else:
+        with zipfile.ZipFile(fmu, "w") as z:
+            z.writestr("modelDescription.xml" if make != "no model description" else "other.txt", "<fmiModelDescr")
+    file = _scenario(tmp_path, lambda d: d["instances"]["operator"].update({"fmu": "Bad.fmu"}))
+    proc = subprocess.run([sys.executable, "-m", "orchestrator", "run", str(file)], cwd=PROJECT,
+                          capture_output=True, text=True, timeout=60)
+    err = " ".join(proc.stderr.split())
+    assert proc.returncode == 2 and "$.instances.operator.fmu: Bad.fmu is not a readable FMU" in err, err
+
+
+@pytest.mark.parametrize("argv", [["make-trace", "x.csv", "--period", "0"], ["bench", str(PAPER), "--runs", "0"],
+                                  ["compare", str(SCENARIOS / "paper_compare.json"), "--jobs", "-1"],
+                                  ["run", str(PAPER), "--step", "nan"], ["run", str(PAPER), "--stop", "-1"]])
+def test_bad_command_line_values_are_refused(tmp_path, argv):
+    proc = subprocess.run([sys.executable, "-m", "orchestrator", *argv], cwd=tmp_path, capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
+    assert not (tmp_path / "x.csv").exists()
+
+
+def test_the_readme_recording_example_names_an_output_with_brackets(tmp_path, fmus):
+    from orchestrator.run import load_system
+    file = _scenario(tmp_path, lambda d: d.update({"recording": {"variables": ["master_ctrl.*", "master_plant.q[1]"]}}))
+    columns = load_system(file).recording.columns
+    assert "master_plant.q[1]" in columns and "master_plant.q[2]" not in columns

@@ -6,7 +6,8 @@ input as it was at ``t_k``. Then each FMU with direct feedthrough (controllers,
 environment) is a stage of its own, in topological order of the connections among
 them, and sees the values at ``t_{k+1}``: a controller reads its plant's outputs of
 the same instant, and the plant holds that torque over the next step. A cycle among
-feedthrough FMUs is an algebraic loop and is rejected.
+feedthrough FMUs, a feedthrough FMU feeding itself included, is an algebraic loop and
+is rejected.
 """
 from __future__ import annotations
 
@@ -25,8 +26,12 @@ def gauss_seidel_stages(system: "System") -> Stages:
     names = list(system.instances)
     first = [n for n in names if not system.instances[n].feedthrough]
     rest = [n for n in names if system.instances[n].feedthrough]
+    for c in system.connections:
+        if c.source == c.destination and c.source in rest:
+            raise ScenarioError(system.file, "$.connections",
+                                f"algebraic loop: direct-feedthrough FMU '{c.source}' feeds its own input {c.input}")
     deps = {n: {c.source for c in system.connections if c.destination == n and c.source in rest and c.source != n}
-            for n in rest}
+            for n in rest}  # (self-loops were refused above)
     stages: Stages = [first] if first else []
     while deps:
         ready = [n for n in rest if n in deps and not deps[n]]
