@@ -182,8 +182,14 @@ class MasterAlgorithm:
                 error = exc
                 raise
             finally:
-                for obs in started:
-                    obs.on_end(error)
+                failures = []
+                for obs in started:  # every observer ends, even when one of them fails to
+                    try:
+                        obs.on_end(error)
+                    except Exception as exc:  # noqa: BLE001 - raised below, after the others
+                        failures.append(exc)
+                if failures and error is None:
+                    raise failures[0]
         return RunStats(self.steps, time.perf_counter() - wall0, self.ticks, fmu_time)
 
     def _step_loop(self, plan, values: np.ndarray) -> None:

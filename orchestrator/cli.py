@@ -197,4 +197,10 @@ def main(argv: list[str] | None = None) -> int:
         if args.command in ("run", "compare"):
             console.print("what was computed so far (time series included) is in the results folder")
         return 1
+    except OSError as exc:  # a full disk, a folder that cannot be written: one line naming the path
+        where = exc.filename or "a result file"
+        console.print(f"[red]error:[/red] {where}: {exc.strerror or exc}", highlight=False)
+        if args.command in ("run", "compare"):
+            console.print("the rows written before the error are in the results folder")
+        return 1
     return 0

@@ -174,3 +174,33 @@ def test_the_readme_recording_example_names_an_output_with_brackets(tmp_path, fm
     file = _scenario(tmp_path, lambda d: d.update({"recording": {"variables": ["master_ctrl.*", "master_plant.q[1]"]}}))
     columns = load_system(file).recording.columns
     assert "master_plant.q[1]" in columns and "master_plant.q[2]" not in columns
+
+
+def test_a_full_disk_is_one_line_naming_the_file_and_keeps_the_rows_so_far(tmp_path, fmus, monkeypatch, capsys):
+    """ENOSPC injected into the CSV writer after its second block: a one-line error with
+    the path, exit 1, the first blocks on disk, the FMUs freed, no temporary folder."""
+    import errno
+    import tempfile
+
+    from orchestrator.writers import csv_writer
+
+    real_write, calls = csv_writer.CsvWriter.write, []
+
+    def write(self, ticks, values):
+        calls.append(len(ticks))
+        if len(calls) > 2:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(self.path))
+        real_write(self, ticks, values)
+
+    monkeypatch.setattr(csv_writer.CsvWriter, "write", write)
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))
+    (tmp_path / "tmp").mkdir()
+    out = tmp_path / "out"
+    assert main(["run", str(PAPER), "--out", str(out), "--quiet", "--no-figures", "--stop", "20"]) == 1
+    err = " ".join(capsys.readouterr().err.split())
+    assert f"{out / 'timeseries.csv'}:No space left on device" in err.replace(" :", ":").replace(": ", ":")
+    assert "Traceback" not in err
+    rows = (out / "timeseries.csv").read_text().splitlines()
+    assert len(rows) == 1 + calls[0] + calls[1]  # the header and the two blocks written
+    assert json.loads((out / "run.json").read_text())["status"] == "failed"
+    assert not list((tmp_path / "tmp").iterdir())  # the FMUs' temporary folder is gone
