@@ -80,6 +80,7 @@ class DelayChannel(FmuFace):
         mode = checked(ChannelMode, self.mode, "mode")
         profile = DelayKind.CONSTANT if kind == DelayKind.TRACE else kind  # a trace needs no profile
         self._model = DelayModel(profile, self.d0, tuple(self.vector("a", 3)), tuple(self.vector("w", 3)))
+        self._check_profile(profile)
         if mode == ChannelMode.PACKET:
             self._start_packets(kind)
             return
@@ -90,6 +91,15 @@ class DelayChannel(FmuFace):
         self._trim_at = 4096
         self._sample(self.start_time)
         self._publish(self.start_time)
+
+    def _check_profile(self, profile: DelayKind) -> None:
+        m = self._model
+        self.require("d0", 0.0 <= self.d0 < 1e6, "a delay in s, 0 or more")
+        if profile == DelayKind.SUM_OF_SINES:
+            self.require("d0", self.d0 - sum(abs(a) for a in m.a) >= 0.0,
+                         "at least sum |a[i]|, so that the delay is never negative")
+            self.require("a[1]", sum(abs(a * w) for a, w in zip(m.a, m.w)) < 1.0,
+                         "such that sum |a[i] w[i]| < 1 (|d'| < 1: the signal is never received backwards)")
 
     # continuous mode
 
@@ -109,10 +119,14 @@ class DelayChannel(FmuFace):
     # packet mode
 
     def _start_packets(self, kind: int) -> None:
-        if self.send_period <= 0.0:
-            raise ValueError(f"send_period must be positive, got {self.send_period}")
         jitter_kind = checked(JitterKind, self.jitter_kind, "jitter_kind")
         loss_kind = checked(LossKind, self.loss_kind, "loss_kind")
+        self.require("send_period", self.send_period >= 1e-6, "at least 1e-6 s")
+        self.require("jitter_scale", self.jitter_scale >= 0.0, "0 or more")
+        self.require("jitter_shape", self.jitter_shape > 0.0, "positive")
+        self.require("rate_filter", self.rate_filter > 0.0, "positive")
+        for name in ("loss_rate", "ge_p", "ge_r", "ge_loss_good", "ge_loss_bad"):
+            self.require(name, 0.0 <= getattr(self, name) <= 1.0, "a probability, in [0, 1]")
         trace = load_trace(self.trace) if kind == DelayKind.TRACE else None
         self._link = PacketLink(self._model, Jitter(jitter_kind, self.jitter_mean, self.jitter_scale,
                                                     self.jitter_shape),

@@ -33,6 +33,10 @@ class Environment(FmuFace):
         self._wall = w
 
     def initialize(self) -> None:
+        self.require("k", self.k >= 0.0, "0 or more")
+        self.require("b", self.b >= 0.0, "0 or more")
+        for name in ("l1", "l2"):
+            self.require(name, getattr(self, name) > 0.0, "positive")
         self._wall = Wall(bool(self.wall), (self.n_1, self.n_2), self.c, self.k, self.b)
         self._publish()
 

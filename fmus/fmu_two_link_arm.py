@@ -56,6 +56,10 @@ class TwoLinkArm(FmuFace):
         self._z = p.z_true
 
     def initialize(self) -> None:
+        for name in ("m1", "m2", "l1", "l2"):
+            self.require(name, getattr(self, name) > 0.0, "positive")
+        for name in ("fv[1]", "fv[2]", "fc[1]", "fc[2]"):
+            self.require(name, getattr(self, name.replace("[", "_").replace("]", "")) >= 0.0, "0 or more")
         self._params = ArmParams(
             m1=self.m1, m2=self.m2, l1=self.l1, l2=self.l2, g=self.g,
             fv=(self.fv_1, self.fv_2), fc=(self.fc_1, self.fc_2), uncertainty=self.uncertainty,

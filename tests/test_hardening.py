@@ -204,3 +204,32 @@ def test_a_full_disk_is_one_line_naming_the_file_and_keeps_the_rows_so_far(tmp_p
     assert len(rows) == 1 + calls[0] + calls[1]  # the header and the two blocks written
     assert json.loads((out / "run.json").read_text())["status"] == "failed"
     assert not list((tmp_path / "tmp").iterdir())  # the FMUs' temporary folder is gone
+
+
+OUT_OF_RANGE = [
+    ("DelayChannel", {"d0": -0.1, "delay_kind": 0}, "d0"),
+    ("DelayChannel", {"d0": 0.05}, "d0"),                        # 0.05 - (0.05 + 0.06 + 0.02) < 0
+    ("DelayChannel", {"w[2]": 20.0}, "a[1]"),                    # |d'| reaches 0.05 + 1.2 + 0.12 > 1
+    ("DelayChannel", {"mode": 1, "loss_kind": 1, "loss_rate": 2.0}, "loss_rate"),
+    ("DelayChannel", {"mode": 1, "jitter_kind": 1, "jitter_scale": -0.001}, "jitter_scale"),
+    ("DelayChannel", {"mode": 1, "send_period": 1e-12}, "send_period"),
+    ("Environment", {"k": -100.0}, "k"),
+    ("TwoLinkArm", {"m1": 0.0}, "m1"),
+    ("TwoLinkArm", {"fv[2]": -0.3}, "fv[2]"),
+    ("NtsmController", {"sigma": 1.5}, "sigma"),
+    ("Ntsm2Controller", {"mu": -0.05}, "mu"),
+]
+
+
+@pytest.mark.parametrize("model, params, name", OUT_OF_RANGE, ids=[f"{m}-{n}" for m, _, n in OUT_OF_RANGE])
+def test_an_fmu_refuses_a_parameter_out_of_range_naming_it(fmus, caplog, model, params, name):
+    c = Single(fmus[model], params)
+    with pytest.raises(Exception, match="fmi2ExitInitializationMode"):
+        c.start()
+    assert f"parameter {name} must be" in caplog.text
+
+
+def test_the_paper_scenarios_parameters_are_all_in_range(fmus):
+    from orchestrator.run import load_system, simulate
+    for name in ("paper_1ms.json", "jitter.json", "trace.json"):
+        simulate(load_system(SCENARIOS / name, stop=0.01))  # initializes every FMU, refusing nothing

@@ -139,6 +139,9 @@ class SlidingModeFace(ControllerFace):
         self.est = Estimates()
 
     def reaching_gains(self) -> ReachingGains:
+        self.require("sigma", 0.0 < self.sigma < 1.0, "in (0, 1)")
+        for name in ("Gamma", "xi", "mu", "eta", "delta", "s_eps"):
+            self.require(name, getattr(self, name) >= 0.0, "0 or more")
         v = self.vector
         return ReachingGains(K1=tuple(v("K1", 2)), K2=tuple(v("K2", 2)), sigma=self.sigma, Gamma=self.Gamma,
                              mu=self.mu, xi=self.xi, eta=self.eta, delta=self.delta, s_eps=self.s_eps,

@@ -137,6 +137,12 @@ class FmuFace(Fmi2Slave):
                       Fmi2Variability.discrete if discrete else Fmi2Variability.continuous,
                       Fmi2Initial.calculated)
 
+    def require(self, name: str, ok: bool, what: str) -> None:
+        """Refuse a parameter value at initialization: a ValueError naming the
+        parameter, what it must be, and its value (the host logs it with fmi2Error)."""
+        if not ok:
+            raise ValueError(f"parameter {name} must be {what}, got {getattr(self, attribute_name(name))!r}")
+
     def vector(self, name: str, n: int) -> List[float]:
         """Current values of ``name[1]..name[n]``."""
         return [getattr(self, f"{name}_{i}") for i in range(1, n + 1)]
