@@ -17,7 +17,6 @@ from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
-from scipy.io import savemat
 
 from ..files import replacing
 from . import Column
@@ -79,6 +78,8 @@ class MatWriter:
             "names": {f: c.name for f, c in zip(fields, self._columns)},
             "run": self._run,
         }
+        from scipy.io import savemat  # here, not at import: every command loads the registry
+
         with replacing(self.path) as tmp:
             savemat(tmp, content, long_field_names=True, do_compression=False, oned_as="column")
         self._columns, self._rows = None, Table()

@@ -19,8 +19,6 @@ from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
 
 from teleopmodels.timebase import to_seconds
 
@@ -37,10 +35,12 @@ class ParquetWriter:
     def __init__(self, folder: Path) -> None:
         self.path = folder / self.file_name
         self.parts = folder / f"{self.file_name}.parts"
-        self._schema: pa.Schema | None = None
+        self._schema = None
         self._count = 0
 
     def open(self, columns: Sequence[Column], metadata: Mapping[str, str]) -> None:
+        import pyarrow as pa  # here, not at import: every command loads the registry
+
         fields = [pa.field("ticks", pa.int64(), nullable=False, metadata={"unit": "ns", "description": "simulation time in 1 ns ticks"}),
                   pa.field("time", pa.float64(), nullable=False, metadata={"unit": "s", "description": "simulation time"})]
         fields += [pa.field(c.name, pa.float64(), nullable=False,
@@ -53,6 +53,9 @@ class ParquetWriter:
         self.parts.mkdir(parents=True)
 
     def write(self, ticks: np.ndarray, values: np.ndarray) -> None:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
         arrays = [pa.array(ticks, pa.int64()), pa.array(to_seconds(ticks), pa.float64())]
         arrays += [pa.array(values[:, j], pa.float64()) for j in range(values.shape[1])]
         part = self.parts / f"part-{self._count:06d}.parquet"
@@ -66,6 +69,8 @@ class ParquetWriter:
     def close(self, complete: bool) -> None:
         if self._schema is None:
             return
+        import pyarrow.parquet as pq
+
         with replacing(self.path) as tmp, pq.ParquetWriter(tmp, self._schema) as out:
             for k in range(self._count):
                 out.write_table(pq.read_table(self.parts / f"part-{k:06d}.parquet", schema=self._schema))
