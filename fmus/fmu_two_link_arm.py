@@ -2,7 +2,7 @@
 from math import isfinite
 
 from teleopmodels.arm import ArmParams, rk4_step
-from teleopmodels.fmi import FmuFace
+from teleopmodels.fmi import FmuFace, attribute_name
 from teleopmodels.kinds import ArmAcceleration, checked, described
 
 _DEFAULT = ArmParams()
@@ -59,14 +59,13 @@ class TwoLinkArm(FmuFace):
         for name in ("m1", "m2", "l1", "l2"):
             self.require(name, getattr(self, name) > 0.0, "positive")
         for name in ("fv[1]", "fv[2]", "fc[1]", "fc[2]"):
-            self.require(name, getattr(self, name.replace("[", "_").replace("]", "")) >= 0.0, "0 or more")
+            self.require(name, getattr(self, attribute_name(name)) >= 0.0, "0 or more")
+        self.require("substeps", self.substeps >= 1, "1 or more")
         self._params = ArmParams(
             m1=self.m1, m2=self.m2, l1=self.l1, l2=self.l2, g=self.g,
             fv=(self.fv_1, self.fv_2), fc=(self.fc_1, self.fc_2), uncertainty=self.uncertainty,
             aM=self.aM, wM=self.wM, aC=self.aC, wC=self.wC, aG=self.aG, wG=self.wG,
             z_nom=tuple(self.vector("z_nom", 5)))
-        if self.substeps < 1:
-            raise ValueError(f"substeps must be >= 1, got {self.substeps}")
         self._average = checked(ArmAcceleration, self.ddq_mode, "ddq_mode") == ArmAcceleration.STEP_AVERAGE
         self._z = self._params.z_true
         # ddq is the acceleration over the last step, so 0 before the first one (the

@@ -105,7 +105,7 @@ def results_folder(file: Path) -> Path:
     """``results/<name of the scenario or study file>``; a name that is no folder name
     (``.``, ``..``, empty) is a :class:`ScenarioError` (give ``--out``)."""
     name = Path(file).stem
-    if name in ("", ".", "..") or "/" in name or "\\" in name:
+    if name in ("", ".", ".."):  # a stem holds no separator
         raise ScenarioError(file, "$", f"the file name gives no results folder name ('{name}'): give --out")
     return RESULTS / name
 

@@ -71,8 +71,7 @@ class ControllerFace(FmuFace):
 
     def start_sampling(self) -> None:
         """Take the start time as the first sample instant (call from ``initialize``)."""
-        if not self.sample_period >= 0.0:
-            raise ValueError(f"sample_period must be 0 or positive, got {self.sample_period}")
+        self.require("sample_period", self.sample_period >= 0.0, "0 or more")
         self._period_ns = nearest_tick(self.sample_period)
         self._first_ns = nearest_tick(self.start_time)
         self._next_ns = self._first_ns + self._period_ns
@@ -181,9 +180,8 @@ class SlidingModeFace(ControllerFace):
 
     def initialize(self) -> None:
         self._ddqr_source = checked(ReceivedAcceleration, self.ddqr_source, "ddqr_source")
-        if self._ddqr_source in (ReceivedAcceleration.LOW_PASS, ReceivedAcceleration.FROM_VELOCITY) \
-                and not self.ddqr_filter > 0.0:
-            raise ValueError(f"ddqr_filter must be positive, got {self.ddqr_filter}")
+        filtered = self._ddqr_source in (ReceivedAcceleration.LOW_PASS, ReceivedAcceleration.FROM_VELOCITY)
+        self.require("ddqr_filter", not filtered or self.ddqr_filter > 0.0, "positive")
         self._accel_filters = (FirstOrder(self.ddqr_filter), FirstOrder(self.ddqr_filter))
         self._since_sample = 0.0
         self._filter_accel(0.0)

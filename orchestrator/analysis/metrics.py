@@ -242,7 +242,6 @@ class MetricsObserver:
 
     def __init__(self, system: System) -> None:
         an = system.analysis
-        self._system = system
         self._forces = operator_windows(system, an["operator"]) if an.get("operator") else []
         self._extra = [tuple(w) for w in an.get("windows", [])]
         self._threshold = an.get("settle_threshold", 0.01)

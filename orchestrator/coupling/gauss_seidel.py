@@ -30,8 +30,8 @@ def gauss_seidel_stages(system: "System") -> Stages:
         if c.source == c.destination and c.source in rest:
             raise ScenarioError(system.file, "$.connections",
                                 f"algebraic loop: direct-feedthrough FMU '{c.source}' feeds its own input {c.input}")
-    deps = {n: {c.source for c in system.connections if c.destination == n and c.source in rest and c.source != n}
-            for n in rest}  # (self-loops were refused above)
+    deps = {n: {c.source for c in system.connections if c.destination == n and c.source in rest}
+            for n in rest}
     stages: Stages = [first] if first else []
     while deps:
         ready = [n for n in rest if n in deps and not deps[n]]
