@@ -4,7 +4,7 @@ from math import inf
 from teleopmodels.delay import DelayModel, SampleHistory
 from teleopmodels.fmi import FmuFace
 from teleopmodels.kinds import ChannelMode, DelayKind, JitterKind, LossKind, checked, described
-from teleopmodels.network import DelayEstimator, Jitter, Loss, PacketLink, load_trace
+from teleopmodels.network import DelayEstimator, Jitter, Loss, PacketLink, bundled_traces, load_trace
 from teleopmodels.timebase import nearest_tick, to_seconds
 
 WIDTH = 6
@@ -127,7 +127,7 @@ class DelayChannel(FmuFace):
         self.require("rate_filter", self.rate_filter > 0.0, "positive")
         for name in ("loss_rate", "ge_p", "ge_r", "ge_loss_good", "ge_loss_bad"):
             self.require(name, 0.0 <= getattr(self, name) <= 1.0, "a probability, in [0, 1]")
-        trace = load_trace(self.trace) if kind == DelayKind.TRACE else None
+        trace = load_trace(self.trace, bundled_traces(self.resources)) if kind == DelayKind.TRACE else None
         self._link = PacketLink(self._model, Jitter(jitter_kind, self.jitter_mean, self.jitter_scale,
                                                     self.jitter_shape),
                                 Loss(loss_kind, self.loss_rate, self.ge_p, self.ge_r, self.ge_loss_good,

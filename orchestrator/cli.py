@@ -9,6 +9,7 @@ import statistics
 from pathlib import Path
 
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from teleopmodels.timebase import to_seconds
@@ -169,37 +170,37 @@ def main(argv: list[str] | None = None) -> int:
             system = load_system(args.scenario, args.stop, args.step, args.coupling, args.record_interval, args.format)
             out = args.out or results_folder(args.scenario)
             run_scenario(system, out, figures_on=not args.no_figures, quiet=args.quiet)
-            console.print(f"results written to {out}")
+            console.print(f"results written to {escape(str(out))}")
         elif args.command == "export-ssp":
-            console.print(f"SSP written to {ssp.export(load_system(args.scenario), args.out)}")
+            console.print(f"SSP written to {escape(str(ssp.export(load_system(args.scenario), args.out)))}")
         elif args.command == "export-container":
             system = load_system(args.scenario, step=args.step)
-            console.print(f"container written to {container.build(system, args.out)}")
+            console.print(f"container written to {escape(str(container.build(system, args.out)))}")
         elif args.command == "make-trace":
             from teleopmodels.network import synthetic_trace
             write_atomically(args.out, synthetic_trace(args.seed, args.duration, args.period))
-            console.print(f"trace written to {args.out}")
+            console.print(f"trace written to {escape(str(args.out))}")
         elif args.command == "compare":
-            console.print(f"results written to {_compare(args, console)}")
+            console.print(f"results written to {escape(str(_compare(args, console)))}")
         elif args.command == "bench":
             _bench(args, Console())
     except ScenarioError as exc:
-        console.print(f"[red]scenario error:[/red] {exc}", highlight=False)
+        console.print(f"[red]scenario error:[/red] {escape(str(exc))}", highlight=False)
         return 2
     except RunInterrupted as exc:
-        console.print(f"[red]{exc}[/red]; the results of the steps so far are in the results folder", highlight=False)
+        console.print(f"[red]{escape(str(exc))}[/red]; the results of the steps so far are in the results folder", highlight=False)
         return 128 + (exc.signal or signal.SIGINT)  # the shell's convention: 130 for SIGINT, 143 for SIGTERM
     except FolderInUse as exc:
-        console.print(f"[red]error:[/red] {exc}", highlight=False)
+        console.print(f"[red]error:[/red] {escape(str(exc))}", highlight=False)
         return 1
     except (SlaveError, BuildError, StudyFailed) as exc:
-        console.print(f"[red]error:[/red] {exc}", highlight=False)
+        console.print(f"[red]error:[/red] {escape(str(exc))}", highlight=False)
         if args.command in ("run", "compare"):
             console.print("what was computed so far (time series included) is in the results folder")
         return 1
     except OSError as exc:  # a full disk, a folder that cannot be written: one line naming the path
         where = exc.filename or "a result file"
-        console.print(f"[red]error:[/red] {where}: {exc.strerror or exc}", highlight=False)
+        console.print(f"[red]error:[/red] {escape(f'{where}: {exc.strerror or exc}')}", highlight=False)
         if args.command in ("run", "compare"):
             console.print("the rows written before the error are in the results folder")
         return 1

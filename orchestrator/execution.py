@@ -1,7 +1,8 @@
 """An execution: a system's FMU instances alive, bound to the value layout.
 
 Entering an :class:`Execution` unzips each FMU file once into a private temporary
-folder, instantiates every instance (``fmi2Instantiate``, ``fmi2SetupExperiment``
+folder, claims the Python code it bundles (:func:`orchestrator.isolation.claim`),
+instantiates every instance (``fmi2Instantiate``, ``fmi2SetupExperiment``
 with the experiment's start and stop time), sets its start values, and binds its
 connected inputs and read outputs to preallocated buffers: the outputs to the
 instance's slice of the value vector. Leaving it frees every instance that did not
@@ -20,6 +21,7 @@ from fmpy import extract
 
 from teleopmodels.timebase import to_seconds
 
+from . import isolation
 from .layout import ValueLayout
 from .scenario import System
 from .slave import Slave
@@ -55,6 +57,7 @@ class Execution:
             if inst.fmu not in unzipped:
                 target = self._workdir / f"{len(unzipped)}_{inst.fmu.stem}"
                 unzipped[inst.fmu] = Path(extract(str(inst.fmu), str(target)))
+                isolation.claim(name, inst.fmu, unzipped[inst.fmu])
             slave = Slave(name, inst.md, unzipped[inst.fmu])
             self.slaves[name] = slave
             slave.instantiate(to_seconds(ex.start), to_seconds(ex.stop))

@@ -13,6 +13,7 @@ import zipfile
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
+from . import isolation
 from .scenario import System
 
 PACKAGES = ("fmpy", "pythonfmu", "numpy", "scipy", "matplotlib", "pyarrow", "jsonschema", "rich", "tabulate")
@@ -40,7 +41,7 @@ def provenance(system: System, argv: list[str]) -> dict:
     for inst in system.instances.values():
         fmus.setdefault(str(inst.fmu), {"model": inst.md.modelName, "guid": inst.md.guid,
                                         "sha256": _sha256(inst.fmu), "content_sha256": _model_sources_hash(inst.fmu),
-                                        "instances": []})["instances"].append(inst.name)
+                                        "code": isolation.code_digests(inst.fmu), "instances": []})["instances"].append(inst.name)
     versions = {}
     for p in PACKAGES:
         try:

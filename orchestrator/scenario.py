@@ -16,6 +16,7 @@ import fnmatch
 import json
 import math
 import re
+import zipfile
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -27,7 +28,7 @@ from fmpy.model_description import ModelDescription, ScalarVariable
 
 from teleopmodels.timebase import NotWholeTicks, to_ticks
 
-from . import coupling as schemes
+from . import archives, coupling as schemes, isolation
 from . import writers
 
 _SLICE = re.compile(r"^(?P<base>.*)\[(?P<a>\d+):(?P<b>\d+)\]$")
@@ -217,21 +218,30 @@ def _typed(value, kind: str) -> bool:
 def read_json(file: Path) -> dict:
     """Parse a JSON file; a missing or malformed file is a :class:`ScenarioError`."""
     try:
-        doc = json.loads(file.read_text(encoding="utf-8"), parse_constant=_no_constant)
+        text = file.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ScenarioError(file, "$", "file not found") from None
     except IsADirectoryError:
         raise ScenarioError(file, "$", "a folder, not a file") from None
     except UnicodeDecodeError as exc:
         raise ScenarioError(file, "$", f"not UTF-8 text (byte {exc.start})") from None
+    return parse_json(file, "$", text)
+
+
+def parse_json(file: Path, where: str, text: str) -> dict:
+    """Parse the JSON object ``text`` found at ``where`` in ``file``; anything else
+    (not JSON, NaN or Infinity, nested too deeply, not an object) is a
+    :class:`ScenarioError` naming both."""
+    try:
+        doc = json.loads(text, parse_constant=_no_constant)
     except json.JSONDecodeError as exc:
-        raise ScenarioError(file, "$", f"not valid JSON: {exc.msg} at line {exc.lineno}, column {exc.colno}") from None
+        raise ScenarioError(file, where, f"not valid JSON: {exc.msg} at line {exc.lineno}, column {exc.colno}") from None
     except ValueError as exc:  # NaN or Infinity
-        raise ScenarioError(file, "$", str(exc)) from None
+        raise ScenarioError(file, where, str(exc)) from None
     except RecursionError:
-        raise ScenarioError(file, "$", "nested too deeply") from None
+        raise ScenarioError(file, where, "nested too deeply") from None
     if not isinstance(doc, dict):
-        raise ScenarioError(file, "$", "must be a JSON object")
+        raise ScenarioError(file, where, "must be a JSON object")
     return doc
 
 
@@ -280,7 +290,11 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
             if fmu.suffix != ".fmu" or not fmu.is_file():
                 raise ScenarioError(file, f"{where}.fmu", f"'{spec['fmu']}' is neither a model of this project nor an .fmu file")
         try:
+            with zipfile.ZipFile(fmu) as z:
+                archives.check(z)
             md = read_model_description(str(fmu), validate=False)
+        except archives.ArchiveTooLarge as exc:
+            raise ScenarioError(file, f"{where}.fmu", f"{fmu.name}: this archive {exc}") from None
         except Exception as exc:  # noqa: BLE001 - not a zip, no or a broken modelDescription.xml
             raise ScenarioError(file, f"{where}.fmu", f"{fmu.name} is not a readable FMU: {exc}") from None
         if md.coSimulation is None:
@@ -297,6 +311,10 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
                 raise ScenarioError(file, ppath, f"'{pname}' of {md.modelName} is {var.type}, got {json.dumps(value)}")
             inst.parameters[pname] = (var.type, var.valueReference, float(value) if var.type == "Real" else value)
         instances[name] = inst
+    try:
+        isolation.check({name: inst.fmu for name, inst in instances.items()})
+    except isolation.CodeConflict as exc:
+        raise ScenarioError(file, f"$.instances.{exc.instance}.fmu", str(exc)) from None
 
     def variable(ref: str, path: str, causality: str) -> tuple[str, ScalarVariable]:
         inst_name, _, var_name = ref.partition(".")

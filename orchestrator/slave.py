@@ -42,10 +42,20 @@ class SlaveError(RuntimeError):
         self.instance, self.call, self.status, self.time = instance, call, status, time
 
 
+#: Characters of an FMU's message kept in the log; the rest is counted, not written.
+MESSAGE_LIMIT = 2000
+
+
+def clipped(text: str, limit: int = MESSAGE_LIMIT) -> str:
+    """``text`` cut to ``limit`` characters, saying how many were left out."""
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text) - limit} more characters)"
+
+
 def _forward_log(env, instance, status, category, message) -> None:
     level = _LEVEL[status] if 0 <= status < len(_LEVEL) else logging.ERROR
-    FMU_LOG.log(level, "[%s] %s: %s", (instance or b"?").decode(errors="replace"),
-                (category or b"").decode(errors="replace"), (message or b"").decode(errors="replace"))
+    FMU_LOG.log(level, "[%s] %s: %s", clipped((instance or b"?").decode(errors="replace"), 200),
+                clipped((category or b"").decode(errors="replace"), 200),
+                clipped((message or b"").decode(errors="replace")))
 
 
 _CALLBACKS = fmi2CallbackFunctions()

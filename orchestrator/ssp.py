@@ -18,6 +18,7 @@ from __future__ import annotations
 import atexit
 import io
 import json
+import math
 import shutil
 import tempfile
 import zipfile
@@ -28,14 +29,17 @@ from xml.etree import ElementTree as ET
 
 from teleopmodels.timebase import to_seconds
 
+from . import archives
 from .files import write_atomically
-from .scenario import ScenarioError, System, from_document
+from .scenario import ScenarioError, System, from_document, parse_json
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
 SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
 #: Type of the annotation that carries what SSP 1.0 cannot say.
 ANNOTATION = "org.teleop-cosim.scenario"
+#: The scenario entries the annotation carries (what SSP 1.0 cannot say).
+CARRIED = frozenset({"description", "experiment", "recording", "analysis"})
 _TC = "urn:teleop-cosim:scenario"
 SSD_NAME = "SystemStructure.ssd"
 #: Name of every component's inline parameter set: hosts that apply only a named set
@@ -155,20 +159,34 @@ def _unpacked(path: Path) -> Path:
     atexit.register(shutil.rmtree, folder, ignore_errors=True)
     try:
         with zipfile.ZipFile(path) as z:
+            archives.check(z)
             z.extractall(folder)
     except zipfile.BadZipFile:
         raise ScenarioError(path, "$", "not an SSP archive (zip)") from None
+    except archives.ArchiveTooLarge as exc:
+        raise ScenarioError(path, "$", f"this archive {exc}") from None
     if not (folder / SSD_NAME).is_file():
         raise ScenarioError(path, "$", f"no {SSD_NAME} at the top of the archive")
     return folder
 
 
 def _parameter(el: ET.Element):
+    """The value of an ``ssv:Parameter``; :class:`ValueError` saying what is wrong."""
     for kind in ("Real", "Integer", "Boolean", "String"):
         v = el.find(_q(SSV, kind))
         if v is not None:
             text = v.get("value")
-            return {"Real": float, "Integer": int, "Boolean": lambda s: s in ("true", "1"), "String": str}[kind](text)
+            if text is None:
+                raise ValueError(f"parameter '{el.get('name')}': its {kind} has no value attribute")
+            if kind == "Boolean" and text not in ("true", "false", "1", "0"):
+                raise ValueError(f"parameter '{el.get('name')}': '{text}' is no Boolean")
+            try:
+                value = {"Real": float, "Integer": int, "Boolean": lambda s: s in ("true", "1"), "String": str}[kind](text)
+            except ValueError:
+                raise ValueError(f"parameter '{el.get('name')}': '{text[:40]}' is no {kind}") from None
+            if kind == "Real" and not math.isfinite(value):
+                raise ValueError(f"parameter '{el.get('name')}': {text} is not a finite number")
+            return value
     raise ValueError(f"parameter '{el.get('name')}' has no Real, Integer, Boolean or String value")
 
 
@@ -184,8 +202,13 @@ def document(path: Path, step: float | None = None) -> tuple[Path, dict]:
     if system is None:
         raise ScenarioError(path, "SystemStructureDescription", "no System element")
     doc: dict = {"instances": {}, "connections": []}
-    for comp in system.iterfind(f"{_q(SSD, 'Elements')}/{_q(SSD, 'Component')}"):
+    for i, comp in enumerate(system.iterfind(f"{_q(SSD, 'Elements')}/{_q(SSD, 'Component')}"), start=1):
         name, source = comp.get("name"), comp.get("source")
+        if not name or not source:
+            missing = "name" if not name else "source"
+            raise ScenarioError(path, f"Elements/Component[{i}]", f"a Component needs a {missing} attribute")
+        if name in doc["instances"]:
+            raise ScenarioError(path, f"Component[@name='{name}']", "a second Component of this name")
         params = {}
         for p in comp.iterfind(f".//{_q(SSV, 'Parameter')}"):
             try:
@@ -193,12 +216,20 @@ def document(path: Path, step: float | None = None) -> tuple[Path, dict]:
             except ValueError as exc:
                 raise ScenarioError(path, f"Component[@name='{name}']", str(exc)) from None
         doc["instances"][name] = {"fmu": str((folder / source).resolve()), "parameters": params}
-    for c in system.iterfind(f"{_q(SSD, 'Connections')}/{_q(SSD, 'Connection')}"):
+    for i, c in enumerate(system.iterfind(f"{_q(SSD, 'Connections')}/{_q(SSD, 'Connection')}"), start=1):
+        ends = ("startElement", "startConnector", "endElement", "endConnector")
+        if any(not c.get(a) for a in ends):
+            raise ScenarioError(path, f"Connections/Connection[{i}]", f"a Connection needs {', '.join(ends)}")
         doc["connections"].append([f"{c.get('startElement')}.{c.get('startConnector')}",
                                    f"{c.get('endElement')}.{c.get('endConnector')}"])
     carried = root.find(f"{_q(SSD, 'Annotations')}/{_q(SSC, 'Annotation')}[@type='{ANNOTATION}']/{_q(_TC, 'Scenario')}")
     if carried is not None:
-        doc.update(json.loads(carried.text))
+        where = f"Annotation[@type='{ANNOTATION}']"
+        carried_doc = parse_json(path, where, carried.text or "")
+        unknown = sorted(carried_doc.keys() - CARRIED)
+        if unknown:
+            raise ScenarioError(path, where, f"unknown entries {unknown}; it carries only {sorted(CARRIED)}")
+        doc.update(carried_doc)
     else:
         ex = root.find(_q(SSD, "DefaultExperiment"))
         if ex is None or ex.get("stopTime") is None:

@@ -9,9 +9,10 @@ gives, for every variant. Every variant is validated as
 a scenario before anything runs; an error names the study file and the JSON path
 of the variant at fault.
 
-Each variant runs in its own process (``spawn``: a fresh interpreter, since FMUs
-run inside the host's Python) when more than one job is allowed, or in this process
-otherwise. A run is a function of its scenario alone, so the results do not depend
+The variants run in a pool of worker processes (``spawn``: fresh interpreters, since
+FMUs run inside the host's Python) when more than one job is allowed, or in this
+process otherwise; a worker runs several variants, one after the other (the code
+check of :mod:`.isolation` holds across them). A run is a function of its scenario alone, so the results do not depend
 on the number of processes.
 """
 from __future__ import annotations
@@ -20,6 +21,7 @@ import copy
 import multiprocessing
 import queue as queue_module
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping
@@ -179,27 +181,49 @@ def _queue_reporter(q) -> Report:
 def run_study(study: Study, out: Path, jobs: int, overrides: Mapping[str, Any] | None = None,
               report: Report | None = None) -> dict[str, VariantResult]:
     """Run every variant (``jobs`` processes at most; 1 runs them here, one after
-    the other) and return the results in the study's order."""
+    the other) and return the results in the study's order. A variant whose process
+    dies (a signal, a crash inside an FMU) takes the pool's other runs with it: those
+    are run again, each alone in a fresh process, so that only the one that dies
+    again is reported as :data:`DIED`."""
     # load_study built every FMU the variants use, so no two workers build at once
     names = list(study.variants)
-    results: dict[str, VariantResult] = {}
     if jobs <= 1:
-        for name in names:
-            results[name] = run_variant(study.file, name, out, overrides or {}, report)
-        return results
+        return {name: run_variant(study.file, name, out, overrides or {}, report) for name in names}
+    results, died = _pooled(study.file, names, out, jobs, overrides or {}, report)
+    for name in died:
+        alone, again = _pooled(study.file, [name], out, 1, overrides or {}, report)
+        results.update(alone)
+        if again:
+            results[name] = VariantResult(name, error=DIED)
+    return {name: results[name] for name in names}
+
+
+#: The error of a variant whose worker process died while running it.
+DIED = "its process died while it ran (killed by a signal, out of memory, or a crash inside an FMU)"
+
+
+def _pooled(study_file: Path, names: list[str], out: Path, jobs: int, overrides: Mapping[str, Any],
+            report: Report | None) -> tuple[dict[str, VariantResult], list[str]]:
+    """Run ``names`` in a pool of ``jobs`` fresh processes: their results, and the
+    names whose run ended with the pool broken (a worker died)."""
+    results: dict[str, VariantResult] = {}
+    died: list[str] = []
     ctx = multiprocessing.get_context("spawn")
     with ctx.Manager() as manager, ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
         q = manager.Queue()
-        pending = {pool.submit(run_variant, study.file, name, out, overrides or {}, q if report else None)
+        futures = {pool.submit(run_variant, study_file, name, out, overrides, q if report else None): name
                    for name in names}
+        pending = set(futures)
         while pending:
             done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
             for future in done:
-                result = future.result()
-                results[result.name] = result
+                try:
+                    results[futures[future]] = future.result()
+                except BrokenProcessPool:
+                    died.append(futures[future])
             while report:
                 try:
                     report(*q.get_nowait())
                 except queue_module.Empty:
                     break
-    return {name: results[name] for name in names}
+    return results, [name for name in names if name in died]

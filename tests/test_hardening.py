@@ -6,9 +6,11 @@ from __future__ import annotations
 import copy
 import json
 import os
+import re
 import stat
 import subprocess
 import sys
+import zipfile
 
 import pytest
 
@@ -145,7 +147,6 @@ def test_a_file_that_is_no_scenario_is_refused_with_its_reason(tmp_path, content
 
 @pytest.mark.parametrize("make", ["not a zip", "no model description", "a broken model description"])
 def test_an_fmu_file_that_is_no_fmu_is_refused(tmp_path, make):
-    import zipfile
     fmu = tmp_path / "Bad.fmu"
     if make == "not a zip":
         fmu.write_bytes(b"hello")
@@ -233,3 +234,128 @@ def test_the_paper_scenarios_parameters_are_all_in_range(fmus):
     from orchestrator.run import load_system, simulate
     for name in ("paper_1ms.json", "jitter.json", "trace.json"):
         simulate(load_system(SCENARIOS / name, stop=0.01))  # initializes every FMU, refusing nothing
+
+
+@pytest.fixture(scope="module")
+def exported_ssp(tmp_path_factory, fmus):
+    from orchestrator import ssp
+    from orchestrator.run import load_system
+    folder = tmp_path_factory.mktemp("ssp") / "paper_ssp"
+    ssp.export(load_system(PAPER), folder)
+    return folder
+
+
+SSP_DEFECTS = {
+    "a Component without source": (lambda x: x.replace(' source="resources/TwoLinkArm.fmu"', "", 1),
+                                   "Elements/Component[", "needs a source attribute"),
+    "a Real without a value": (lambda x: re.sub(r'(<ssv:Real) value="[^"]*"', r"\1", x, count=1),
+                               "Component[@name=", "its Real has no value attribute"),
+    "a Real that is no number": (lambda x: re.sub(r'(<ssv:Real) value="[^"]*"', r'\1 value="heavy"', x, count=1),
+                                 "Component[@name=", "'heavy' is no Real"),
+    "an annotation that is no JSON": (lambda x: x.replace('"experiment"', '"experiment" oops', 1),
+                                      "Annotation[@type='org.teleop-cosim.scenario']", "not valid JSON"),
+    "an annotation that replaces the instances": (lambda x: x.replace('"experiment"', '"instances": {}, "experiment"', 1),
+                                                  "Annotation[@type='org.teleop-cosim.scenario']", "unknown entries ['instances']"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(SSP_DEFECTS))
+def test_a_defective_ssp_is_refused_with_exit_2(tmp_path, exported_ssp, case):
+    change, where, message = SSP_DEFECTS[case]
+    folder = tmp_path / "defective"
+    folder.mkdir()
+    (folder / "resources").symlink_to(exported_ssp / "resources")
+    ssd = (exported_ssp / "SystemStructure.ssd").read_text()
+    assert change(ssd) != ssd
+    (folder / "SystemStructure.ssd").write_text(change(ssd))
+    proc = subprocess.run([sys.executable, "-m", "orchestrator", "run", str(folder), "--out", str(tmp_path / "out")],
+                          cwd=PROJECT, capture_output=True, text=True, timeout=60)
+    err = " ".join(proc.stderr.split())
+    assert proc.returncode == 2 and where in err and message in err and "Traceback" not in err, err
+    assert not (tmp_path / "out").exists()
+
+
+def _bomb(path, entries, megabytes=32):
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
+        for name, data in entries.items():
+            z.writestr(name, data)
+        z.writestr("resources/zeros.bin", bytes(megabytes << 20))
+    return path
+
+
+def test_archives_that_expand_beyond_the_limits_are_refused_unread(tmp_path, fmus, exported_ssp):
+    from orchestrator import archives
+    from orchestrator.run import load_system
+    with zipfile.ZipFile(fmus["Operator"]) as z:
+        operator = {i.filename: z.read(i) for i in z.infolist()}
+    fmu = _bomb(tmp_path / "Bomb.fmu", operator)
+    with zipfile.ZipFile(fmu) as z, pytest.raises(archives.ArchiveTooLarge, match="member resources/zeros.bin expands .* times"):
+        archives.check(z)
+    file = _scenario(tmp_path, lambda d: d["instances"]["operator"].update({"fmu": "Bomb.fmu"}))
+    with pytest.raises(ScenarioError, match=r"\$\.instances\.operator\.fmu: Bomb\.fmu: this archive member resources/zeros.bin expands"):
+        load_system(file)
+    ssd = {"SystemStructure.ssd": (exported_ssp / "SystemStructure.ssd").read_bytes()}
+    with pytest.raises(ScenarioError, match="this archive member"):
+        load_system(_bomb(tmp_path / "bomb.ssp", ssd))
+    with zipfile.ZipFile(_bomb(tmp_path / "fine.ssp", ssd, megabytes=8)) as z:  # small: any ratio is fine
+        archives.check(z)
+
+
+def test_a_megabyte_line_of_a_trace_is_not_echoed_whole(tmp_path, fmus):
+    bad = tmp_path / "bad_trace.csv"
+    bad.write_text("send_time,delay\n" + "x" * 1_000_000 + "\n")
+    doc = json.loads((SCENARIOS / "trace.json").read_text())
+    doc["instances"]["channel_ms"]["parameters"]["trace"] = str(bad)
+    file = tmp_path / "t.json"
+    file.write_text(json.dumps(doc))
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "orchestrator", "run", str(file), "--out", str(out), *SHORT],
+                          cwd=PROJECT, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 1 and re.search(r"channel_ms: fmi2\w+ returned fmi2", proc.stderr)
+    log = (out / "run.log").read_text()
+    assert "bad_trace.csv, line 2: expected 'send_time,delay', got 'xxxxx" in log and len(log) < 20_000
+    assert len(proc.stderr) < 5_000
+
+
+def test_long_fmu_messages_are_clipped_saying_how_much_was_left_out():
+    from orchestrator.slave import clipped
+    assert clipped("abc", 5) == "abc"
+    assert clipped("a" * 12, 5) == "aaaaa... (7 more characters)"
+
+
+def _killer_operator(fmu, out, after):
+    """A copy of Operator.fmu whose script SIGKILLs its own process at t >= ``after``:
+    a new, plainly named module over the content-named original."""
+    with zipfile.ZipFile(fmu) as z:
+        files = {i.filename: z.read(i) for i in z.infolist()}
+    script = files["resources/slavemodule.txt"].decode()
+    files["resources/killer.py"] = (
+        f"import os\nimport signal\nimport {script} as original\n\n\n"
+        "class Operator(original.Operator):\n"
+        "    def __init__(self, **kwargs):\n        super().__init__(**kwargs)\n\n"
+        "    def do_step(self, t, h):\n"
+        f"        if t >= {after}:\n            os.kill(os.getpid(), signal.SIGKILL)\n"
+        "        return super().do_step(t, h)\n").encode()
+    files["resources/slavemodule.txt"] = b"killer"
+    with zipfile.ZipFile(out, "w") as z:
+        for name, data in files.items():
+            z.writestr(name, data)
+    return out
+
+
+def test_a_study_whose_worker_dies_reports_that_variant_and_finishes_the_others(tmp_path, fmus):
+    _killer_operator(fmus["Operator"], tmp_path / "Killer.fmu", after=0.02)
+    doc = json.loads((SCENARIOS / "paper_compare.json").read_text())
+    doc.update(base=str(PAPER), figures=[], variants={
+        "first": {}, "dies": {"instances": {"operator": {"fmu": "Killer.fmu"}}}, "third": {}, "fourth": {}})
+    study = tmp_path / "study.json"
+    study.write_text(json.dumps(doc))
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "orchestrator", "compare", str(study), "--stop", "0.1", "--jobs", "2",
+                           "--out", str(out)], cwd=PROJECT, capture_output=True, text=True, timeout=300)
+    err = " ".join(proc.stderr.split())
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert "dies" in err and "its process died while it ran" in err
+    for name in ("first", "third", "fourth"):
+        assert json.loads((out / name / "run.json").read_text())["status"] == "complete"
+    assert json.loads((out / "dies" / "run.json").read_text())["status"] == "running"  # it never got to say

@@ -129,7 +129,8 @@ class Trace:
                 s = nearest_tick(float(fields[0]))
                 d = None if len(fields) < 2 or fields[1] in ("", "lost") else nearest_tick(float(fields[1]))
             except ValueError:
-                raise ValueError(f"{name}, line {n}: expected 'send_time,delay', got '{line}'") from None
+                shown = line if len(line) <= 60 else line[:60] + "..."  # a line may be megabytes
+                raise ValueError(f"{name}, line {n}: expected 'send_time,delay', got '{shown}'") from None
             if d is not None and d < 0:
                 raise ValueError(f"{name}, line {n}: negative delay")
             if send and s <= send[-1]:
@@ -151,15 +152,22 @@ class Trace:
 TRACES = Path(__file__).resolve().parent / "traces"
 
 
-def load_trace(name: str) -> Trace:
-    """The trace ``name``: a bundled trace (``teleopmodels/traces/``), else a path."""
+def bundled_traces(resources: str | None) -> Path:
+    """The bundled traces of the FMU whose resources folder is ``resources``
+    (:data:`TRACES` outside an FMU). Not this module's own folder: a module shared by
+    FMUs of the same content can outlive the folder of the FMU that imported it."""
+    return TRACES if resources is None else Path(resources) / __name__.split(".")[0] / "traces"
+
+
+def load_trace(name: str, bundled: Path = TRACES) -> Trace:
+    """The trace ``name``: one of the traces in ``bundled``, else a path."""
     if not name:
         raise ValueError("delay_kind 2 replays a trace: set the parameter 'trace'")
-    for path in (TRACES / name, Path(name)):
+    for path in (bundled / name, Path(name)):
         if path.is_file():
             return Trace.parse(path.read_text(), str(path))
-    bundled = ", ".join(sorted(p.name for p in TRACES.glob("*.csv")))
-    raise ValueError(f"trace '{name}' is neither a bundled trace ({bundled}) nor a file")
+    listed = ", ".join(sorted(p.name for p in bundled.glob("*.csv")))
+    raise ValueError(f"trace '{name}' is neither a bundled trace ({listed}) nor a file")
 
 
 def arrival_for_profile(model: DelayModel, send: float) -> float:

@@ -1,0 +1,37 @@
+"""Limits on the zip archives a run opens (FMUs, SSP archives), checked from the
+archive's directory before any member is read or extracted.
+
+A small archive can expand to far more than its size. Python's ``zipfile`` never
+produces more than a member's declared size, so the declared sizes bound what a read
+costs; these limits bound the declared sizes.
+"""
+from __future__ import annotations
+
+import zipfile
+
+#: Bytes an archive may expand to.
+MAX_UNPACKED = 1 << 30
+#: Members an archive may hold.
+MAX_MEMBERS = 10_000
+#: Expansion (unpacked / packed) allowed for a member above :data:`RATIO_FREE` bytes.
+MAX_RATIO = 100
+#: Unpacked bytes of a member below which any expansion is fine (text compresses well).
+RATIO_FREE = 16 << 20
+
+
+class ArchiveTooLarge(ValueError):
+    """An archive beyond the limits above."""
+
+
+def check(archive: zipfile.ZipFile) -> None:
+    """Refuse (:class:`ArchiveTooLarge`) an archive beyond the limits of this module."""
+    members = archive.infolist()
+    if len(members) > MAX_MEMBERS:
+        raise ArchiveTooLarge(f"holds {len(members)} files, more than {MAX_MEMBERS}")
+    unpacked = sum(m.file_size for m in members)
+    if unpacked > MAX_UNPACKED:
+        raise ArchiveTooLarge(f"expands to {unpacked / 2**20:.0f} MiB, more than {MAX_UNPACKED >> 20} MiB")
+    for m in members:
+        if m.file_size > RATIO_FREE and m.file_size > MAX_RATIO * max(m.compress_size, 1):
+            raise ArchiveTooLarge(f"member {m.filename[:80]} expands {m.file_size / max(m.compress_size, 1):.0f} "
+                                  f"times, to {m.file_size / 2**20:.0f} MiB (at most {MAX_RATIO} times)")
