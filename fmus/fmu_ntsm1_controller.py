@@ -19,6 +19,9 @@ class Ntsm1Controller(SlidingModeFace):
         self.parameter("eps", k.eps, "rad", "|e| below which the quadratic patch replaces sig(e)^gamma")
 
     def configure(self, reach) -> None:
+        self.require_gains("l1", "l2")
+        self.require("gamma", 0.0 < self.gamma < 1.0, "in (0, 1)")
+        self.require("eps", self.eps > 0.0, "positive")
         v = self.vector
         self.gains = Ntsm1Gains(l1=tuple(v("l1", 2)), l2=tuple(v("l2", 2)), gamma=self.gamma, eps=self.eps,
                                 reach=reach)

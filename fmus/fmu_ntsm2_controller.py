@@ -17,6 +17,8 @@ class Ntsm2Controller(SlidingModeFace):
         self.parameter("rho", k.rho, None, "terminal exponent p/q, 1 < rho < 2")
 
     def configure(self, reach) -> None:
+        self.require_gains("beta")
+        self.require("rho", 1.0 < self.rho < 2.0, "in (1, 2)")
         self.gains = Ntsm2Gains(beta=tuple(self.vector("beta", 2)), rho=self.rho, reach=reach)
 
     def law(self):

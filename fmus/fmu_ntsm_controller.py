@@ -18,6 +18,9 @@ class NtsmController(SlidingModeFace):
         self.parameter("r2", k.r2, None, "exponent r2, 0 < r2 < 1")
 
     def configure(self, reach) -> None:
+        self.require_gains("lam", "alpha", "beta")
+        self.require("r1", 1.0 < self.r1 < 2.0, "in (1, 2)")
+        self.require("r2", 0.0 < self.r2 < 1.0, "in (0, 1)")
         v = self.vector
         self.gains = NtsmGains(lam=tuple(v("lam", 2)), alpha=tuple(v("alpha", 2)), beta=tuple(v("beta", 2)),
                                r1=self.r1, r2=self.r2, reach=reach)

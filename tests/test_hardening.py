@@ -217,8 +217,20 @@ OUT_OF_RANGE = [
     ("Environment", {"k": -100.0}, "k"),
     ("TwoLinkArm", {"m1": 0.0}, "m1"),
     ("TwoLinkArm", {"fv[2]": -0.3}, "fv[2]"),
+    ("TwoLinkArmC", {"l2": float("nan")}, "l2"),
+    ("TwoLinkArmC", {"fc[1]": -0.1}, "fc[1]"),
     ("NtsmController", {"sigma": 1.5}, "sigma"),
+    ("NtsmController", {"r1": 2.0}, "r1"),
+    ("NtsmController", {"r2": 0.0}, "r2"),
+    ("NtsmController", {"alpha[2]": -1.0}, "alpha[2]"),
+    ("NtsmController", {"K1[1]": -12.5}, "K1[1]"),
+    ("NtsmController", {"rbf_nodes": 0}, "rbf_nodes"),
+    ("Ntsm1Controller", {"gamma": 1.0}, "gamma"),
+    ("Ntsm1Controller", {"eps": 0.0}, "eps"),
     ("Ntsm2Controller", {"mu": -0.05}, "mu"),
+    ("Ntsm2Controller", {"rho": 1.0}, "rho"),
+    ("PdDampingController", {"K[2]": -40.0}, "K[2]"),
+    ("PdPlusDampingController", {"D[1]": -4.0}, "D[1]"),
 ]
 
 
@@ -230,10 +242,18 @@ def test_an_fmu_refuses_a_parameter_out_of_range_naming_it(fmus, caplog, model, 
     assert f"parameter {name} must be" in caplog.text
 
 
-def test_the_paper_scenarios_parameters_are_all_in_range(fmus):
+def test_the_project_scenarios_parameters_are_all_in_range(fmus):
+    """Every scenario and every variant of every study initializes every FMU, refusing nothing."""
     from orchestrator.run import load_system, simulate
+    from orchestrator.scenario import with_overrides
+    from orchestrator.study import load_study, variant_system
     for name in ("paper_1ms.json", "jitter.json", "trace.json"):
-        simulate(load_system(SCENARIOS / name, stop=0.01))  # initializes every FMU, refusing nothing
+        simulate(load_system(SCENARIOS / name, stop=0.002))
+    for file in sorted(SCENARIOS.glob("*.json")):
+        if "variants" in json.loads(file.read_text()):
+            study = load_study(file)
+            for variant in study.variants.values():
+                simulate(with_overrides(variant_system(study, variant), stop=0.002))
 
 
 @pytest.fixture(scope="module")

@@ -214,3 +214,24 @@ def test_a_killed_run_leaves_the_rows_up_to_its_last_flush(tmp_path, complete_cs
         assert not list(tmp.iterdir())
     else:
         assert run["status"] == "running"  # it never got to say how it ended
+
+
+def test_an_ssp_run_stopped_by_sigterm_leaves_no_temporary_folder(tmp_path, fmus):
+    """The archive is unpacked into /tmp/teleop_ssp_*, the FMUs into /tmp/teleop_run_*:
+    both are gone after SIGTERM."""
+    from orchestrator import ssp
+    archive = ssp.export(load_system(PAPER), tmp_path / "paper.ssp")
+    out, tmp = tmp_path / "out", tmp_path / "tmp"
+    tmp.mkdir()
+    proc = subprocess.Popen([sys.executable, "-m", "orchestrator", "run", str(archive), "--out", str(out),
+                             "--quiet", "--no-figures"], cwd=PROJECT, env={**os.environ, "TMPDIR": str(tmp)},
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline, csv = time.monotonic() + 120, out / "timeseries.csv"
+    while time.monotonic() < deadline and proc.poll() is None and not (csv.is_file() and csv.stat().st_size > 1e5):
+        time.sleep(0.05)
+    assert {p.name.rsplit("_", 1)[0] for p in tmp.iterdir()} >= {"teleop_ssp", "teleop_run"}
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 143, stderr
+    assert not list(tmp.iterdir())
+    assert json.loads((out / "run.json").read_text())["status"] == "interrupted"

@@ -48,9 +48,19 @@ typedef struct {
     int initializing; /* outputs follow the initial-state parameters until the first step */
 } Arm;
 
+/* Logs msg. It goes as the format itself, '%' doubled and no arguments: a host that
+   takes the callback through a foreign-function interface (fmpy's ctypes) cannot read
+   variadic arguments and shows the format as the message. */
 static void say(Arm *a, fmi2Status status, const char *msg)
 {
-    if (a->cb.logger) a->cb.logger(a->cb.componentEnvironment, a->name, status, "logError", "%s", msg);
+    char text[320];
+    size_t n = 0;
+    for (; *msg && n + 2 < sizeof text; msg++) {
+        if (*msg == '%') text[n++] = '%';
+        text[n++] = *msg;
+    }
+    text[n] = '\0';
+    if (a->cb.logger) a->cb.logger(a->cb.componentEnvironment, a->name, status, "logError", text);
 }
 
 static double sgn(double x) { return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : 0.0); }
@@ -198,13 +208,37 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c)
     return fmi2OK;
 }
 
+/* Logs that a parameter is out of range, in the Python arm's words; returns 0. */
+static int refuse(Arm *a, const char *name, const char *what, double value)
+{
+    char msg[160];
+    snprintf(msg, sizeof msg, "parameter %s must be %s, got %.17g", name, what, value);
+    say(a, fmi2Error, msg);
+    return 0;
+}
+
+/* The parameter checks of the Python arm (fmu_two_link_arm.py), same names and
+   conditions; written as !(x > 0) so that NaN is refused too. */
+static int parameters_in_range(Arm *a)
+{
+    static const struct { int vr; const char *name; } positive[] = {
+        {VR_M1, "m1"}, {VR_M2, "m2"}, {VR_L1, "l1"}, {VR_L2, "l2"}};
+    static const struct { int vr; const char *name; } at_least_zero[] = {
+        {VR_FV1, "fv[1]"}, {VR_FV2, "fv[2]"}, {VR_FC1, "fc[1]"}, {VR_FC2, "fc[2]"}};
+    const double *r = a->s.r;
+    size_t i;
+    for (i = 0; i < sizeof positive / sizeof positive[0]; i++)
+        if (!(r[positive[i].vr] > 0.0)) return refuse(a, positive[i].name, "positive", r[positive[i].vr]);
+    for (i = 0; i < sizeof at_least_zero / sizeof at_least_zero[0]; i++)
+        if (!(r[at_least_zero[i].vr] >= 0.0)) return refuse(a, at_least_zero[i].name, "0 or more", r[at_least_zero[i].vr]);
+    if (a->s.substeps < 1) return refuse(a, "substeps", "1 or more", a->s.substeps);
+    return 1;
+}
+
 fmi2Status fmi2ExitInitializationMode(fmi2Component c)
 {
     Arm *a = c;
-    if (a->s.substeps < 1) {
-        say(a, fmi2Error, "substeps must be >= 1");
-        return fmi2Error;
-    }
+    if (!parameters_in_range(a)) return fmi2Error;
     if (a->s.ddq_mode != 0 && a->s.ddq_mode != 1) {
         say(a, fmi2Error, "ddq_mode must be one of 0 end of step; 1 step average");
         return fmi2Error;

@@ -94,6 +94,12 @@ class ControllerFace(FmuFace):
         for i in (1, 2):
             self.parameter(f"{name}[{i}]", float(default[i - 1]), unit, f"{what}, joint {i}")
 
+    def require_gains(self, *names: str) -> None:
+        """Refuse a negative (or NaN) ``name[1]`` or ``name[2]`` of the gain pairs ``names``."""
+        for name in names:
+            for i in (1, 2):
+                self.require(f"{name}[{i}]", getattr(self, f"{name}_{i}") >= 0.0, "0 or more")
+
     def nominal_model(self, z_nom: Sequence[float], g: float) -> None:
         """Declare the parameters ``z_nom[1..5]`` and ``g`` of the model the law uses."""
         for i in range(1, 6):
@@ -138,9 +144,12 @@ class SlidingModeFace(ControllerFace):
         self.est = Estimates()
 
     def reaching_gains(self) -> ReachingGains:
-        self.require("sigma", 0.0 < self.sigma < 1.0, "in (0, 1)")
+        self.require("sigma", 0.0 < self.sigma <= 1.0, "in (0, 1]: 1 is the linear, not finite-time, reaching law")
         for name in ("Gamma", "xi", "mu", "eta", "delta", "s_eps"):
             self.require(name, getattr(self, name) >= 0.0, "0 or more")
+        self.require_gains("K1", "K2")
+        self.require("rbf_nodes", self.rbf_nodes >= 1, "1 or more")
+        self.require("rbf_b", self.rbf_b > 0.0, "positive")
         v = self.vector
         return ReachingGains(K1=tuple(v("K1", 2)), K2=tuple(v("K2", 2)), sigma=self.sigma, Gamma=self.Gamma,
                              mu=self.mu, xi=self.xi, eta=self.eta, delta=self.delta, s_eps=self.s_eps,
@@ -226,6 +235,7 @@ class PdFace(ControllerFace):
         self.nominal_model(k.z_nom, k.g)
 
     def initialize(self) -> None:
+        self.require_gains("K", "B", *(("D",) if self.with_d else ()))
         v = self.vector
         self.gains = PdGains(K=tuple(v("K", 2)), D=tuple(v("D", 2)) if self.with_d else (0.0, 0.0),
                              B=tuple(v("B", 2)), z_nom=tuple(v("z_nom", 5)), g=self.g)
