@@ -135,7 +135,7 @@ def _compare(args, console: Console) -> Path:
     overrides = {"stop": args.stop, "step": args.step, "record_interval": args.record_interval, "formats": args.format}
     first = next(iter(study.variants.values()))
     with_overrides(variant_system(study, first), **overrides)  # a bad option fails here, not in every worker
-    out = args.out or results_folder(args.study)
+    out = _out_folder(args.out, args.study)
     labels = {name: v.label for name, v in study.variants.items()}
     with Progress(TextColumn("{task.description:<12}"), BarColumn(), TaskProgressColumn(), TimeElapsedColumn(),
                   console=console, disable=not console.is_terminal) as bars:
@@ -155,9 +155,18 @@ def _compare(args, console: Console) -> Path:
     raise StudyFailed("\n".join(lines))
 
 
+def _out_folder(given: Path | None, file: Path) -> Path:
+    """The results folder: ``--out``, else ``results/<file name>``; an existing file
+    that is no folder is refused before anything runs."""
+    out = given or results_folder(file)
+    if out.exists() and not out.is_dir():
+        raise ScenarioError(out, "--out", "exists and is not a folder")
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    console = Console(stderr=True)
+    console = Console(stderr=True, soft_wrap=True)  # a message stays one line: grep finds a path whole
     stderr = logging.StreamHandler()
     stderr.setLevel(logging.WARNING)  # details go to results/<scenario>/run.log
     stderr.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
@@ -168,7 +177,7 @@ def main(argv: list[str] | None = None) -> int:
             console.print(f"built: {', '.join(built)}" if built else "all FMUs up to date")
         elif args.command == "run":
             system = load_system(args.scenario, args.stop, args.step, args.coupling, args.record_interval, args.format)
-            out = args.out or results_folder(args.scenario)
+            out = _out_folder(args.out, args.scenario)
             run_scenario(system, out, figures_on=not args.no_figures, quiet=args.quiet)
             console.print(f"results written to {escape(str(out))}")
         elif args.command == "export-ssp":
@@ -187,6 +196,9 @@ def main(argv: list[str] | None = None) -> int:
     except ScenarioError as exc:
         console.print(f"[red]scenario error:[/red] {escape(str(exc))}", highlight=False)
         return 2
+    except KeyboardInterrupt:  # before or after a run (a build, a load): nothing of a run to keep
+        console.print("[red]interrupted[/red]", highlight=False)
+        return 128 + signal.SIGINT
     except RunInterrupted as exc:
         console.print(f"[red]{escape(str(exc))}[/red]; the results of the steps so far are in the results folder", highlight=False)
         return 128 + (exc.signal or signal.SIGINT)  # the shell's convention: 130 for SIGINT, 143 for SIGTERM
@@ -202,6 +214,6 @@ def main(argv: list[str] | None = None) -> int:
         where = exc.filename or "a result file"
         console.print(f"[red]error:[/red] {escape(f'{where}: {exc.strerror or exc}')}", highlight=False)
         if args.command in ("run", "compare"):
-            console.print("the rows written before the error are in the results folder")
+            console.print("whatever was written before the error is kept in the results folder")
         return 1
     return 0

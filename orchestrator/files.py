@@ -42,19 +42,51 @@ def replacing(path: Path) -> Iterator[Path]:
 
 
 def write_atomically(path: Path, data: str | bytes) -> None:
-    """Write ``data`` (text is UTF-8) to ``path`` atomically."""
-    with replacing(path) as tmp:
-        tmp.write_bytes(data.encode() if isinstance(data, str) else data)
+    """Write ``data`` (text is UTF-8) to ``path`` atomically; an error names ``path``."""
+    try:
+        with replacing(path) as tmp:
+            tmp.write_bytes(data.encode() if isinstance(data, str) else data)
+    except OSError as exc:
+        raise _naming(exc, path) from None
 
 
-def create_streamed(path: Path):
-    """A new, empty file at ``path`` opened for appending bytes, for a file that grows
-    while a run goes (a time series): made under a temporary name and moved onto
-    ``path`` at once, so it replaces an old file or symlink there and never writes
-    through one. The caller writes whole records and closes it."""
-    with replacing(path) as tmp:
-        f = open(tmp, "ab")  # noqa: SIM115 - handed to the caller, who closes it
-    return f
+def _naming(exc: OSError, path: Path) -> OSError:
+    """``exc`` as an error about ``path`` (not about the temporary file beside it)."""
+    return exc if exc.filename == str(path) else OSError(exc.errno, exc.strerror, str(path))
+
+
+class GrowingFile:
+    """A new file at ``path`` that grows by whole records while a run goes (a time
+    series, a log). Made under a temporary name and moved onto ``path`` at once, so it
+    replaces an old file or symlink there and never writes through one. Each
+    :meth:`append` adds lines; when a write fails (a full disk) the file is cut back
+    to its last whole line and the error names ``path``."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        with replacing(path) as tmp:
+            self._fd = os.open(tmp, os.O_WRONLY | os.O_APPEND | os.O_NOFOLLOW)
+        self._size = 0
+
+    def append(self, lines: bytes) -> None:
+        view, done = memoryview(lines), 0
+        try:
+            while done < len(view):
+                done += os.write(self._fd, view[done:])
+        except OSError as exc:
+            kept = self._size + bytes(view[:done]).rfind(b"\n") + 1  # the whole lines written
+            try:
+                os.ftruncate(self._fd, kept)
+            except OSError:
+                pass  # the error below is what matters
+            self._size = kept
+            raise _naming(exc, self.path) from None
+        self._size += len(lines)
+
+    def close(self) -> None:
+        if self._fd >= 0:
+            os.close(self._fd)
+            self._fd = -1
 
 
 class FolderInUse(RuntimeError):

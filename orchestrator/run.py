@@ -9,7 +9,6 @@ run after the step in progress, with every result of the steps so far written.
 """
 from __future__ import annotations
 
-import io
 import json
 import logging
 import signal
@@ -27,7 +26,7 @@ from .algorithm import MasterAlgorithm, RunInterrupted, RunStats
 from .analysis import figures
 from .analysis.metrics import MetricsObserver
 from .analysis.summary import print_summary
-from .files import clear, create_streamed, locked, write_atomically
+from .files import GrowingFile, clear, locked, write_atomically
 from .observers import Observer
 from .observers.progress import terminal_progress
 from .observers.recorder import Recorder
@@ -98,7 +97,10 @@ def _stop_on_signals(algorithm: MasterAlgorithm) -> Iterator[None]:
 
 
 #: What a run writes into its folder (and removes, from an earlier run, when it starts).
-RESULT_FILES = ("run.json", "run.log", "metrics.json", "fig*_*.png", "timeseries.*")
+RESULT_FILES = ("run.json", "run.log", "metrics.json", "fig*_*.png", "timeseries.*", ".reserve")
+#: Bytes a run holds in its results folder (``.reserve``) and gives back when it ends,
+#: so that a full disk still leaves room to say how it ended (run.json, metrics.json).
+RESERVE = 1 << 16
 
 
 def results_folder(file: Path) -> Path:
@@ -110,9 +112,28 @@ def results_folder(file: Path) -> Path:
     return RESULTS / name
 
 
+class _RunLog(logging.Handler):
+    """``run.log``: a :class:`GrowingFile` (a symlink planted there is replaced, not
+    followed), one whole line per record. A line the disk has no room for is dropped:
+    the full disk is reported by the result file that meets it."""
+
+    def __init__(self, path: Path) -> None:
+        super().__init__()
+        self.file = GrowingFile(path)
+
+    def emit(self, record: logging.LogRecord) -> None:
+        try:
+            self.file.append((self.format(record) + "\n").encode("utf-8", errors="replace"))
+        except OSError:
+            pass
+
+    def close(self) -> None:
+        self.file.close()
+        super().close()
+
+
 def _log_to(path: Path) -> logging.Handler:
-    # a new file moved into place: a symlink planted at run.log is replaced, not followed
-    handler = logging.StreamHandler(io.TextIOWrapper(create_streamed(path), encoding="utf-8", write_through=True))
+    handler = _RunLog(path)
     handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
     handler.setLevel(logging.DEBUG)
     LOG.setLevel(logging.DEBUG)
@@ -162,18 +183,20 @@ def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool
         finally:
             LOG.removeHandler(handler)
             handler.close()
-            handler.stream.close()
 
 
 def _run(algorithm: MasterAlgorithm, out: Path, record: dict, metrics: MetricsObserver | None) -> RunStats:
     """The run itself, with run.json written before and after (and the metrics of the
     steps done when it fails)."""
     write_atomically(out / "run.json", json.dumps(record, indent=2) + "\n")
+    reserve = out / ".reserve"
+    write_atomically(reserve, bytes(RESERVE))
     wall0 = time.perf_counter()
     try:
         with _stop_on_signals(algorithm):
             stats = algorithm.run()
     except BaseException as exc:
+        reserve.unlink(missing_ok=True)
         status = "interrupted" if isinstance(exc, (RunInterrupted, KeyboardInterrupt)) else "failed"
         write_atomically(out / "run.json", json.dumps(provenance.ended(
             record, status, algorithm.steps, to_seconds(algorithm.ticks), time.perf_counter() - wall0, exc),
@@ -181,6 +204,7 @@ def _run(algorithm: MasterAlgorithm, out: Path, record: dict, metrics: MetricsOb
         if metrics and metrics.started:
             _write_metrics(out, metrics)  # of the steps done
         raise
+    reserve.unlink(missing_ok=True)
     LOG.info("%d steps in %.3f s", stats.steps, stats.wall_time)
     write_atomically(out / "run.json", json.dumps(provenance.ended(
         record, "complete", stats.steps, to_seconds(stats.stop_ticks), stats.wall_time), indent=2) + "\n")

@@ -14,7 +14,7 @@ import pytest
 from conftest import PROJECT, SCENARIOS
 from orchestrator import coupling, writers
 from orchestrator.cli import _parser
-from orchestrator.files import create_streamed, write_atomically
+from orchestrator.files import GrowingFile, write_atomically
 from orchestrator.layout import ValueLayout
 from orchestrator.run import load_system
 from orchestrator.scenario import ScenarioError, with_overrides
@@ -94,7 +94,7 @@ def test_files_are_replaced_atomically_with_mode_0644_and_never_through_a_symlin
     target = tmp_path / "victim.txt"
     target.write_text("keep me")
     for name, write in (("a.json", lambda p: write_atomically(p, "new\n")),
-                        ("b.csv", lambda p: create_streamed(p).close())):
+                        ("b.csv", lambda p: GrowingFile(p).close())):
         link = tmp_path / name
         link.symlink_to(target)
         write(link)

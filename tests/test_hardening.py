@@ -3,6 +3,7 @@ planted symlink, a folder in use, an earlier run's results, names that are no fo
 names, and the Recorder FMU's file path."""
 from __future__ import annotations
 
+import contextlib
 import copy
 import json
 import os
@@ -379,3 +380,58 @@ def test_a_study_whose_worker_dies_reports_that_variant_and_finishes_the_others(
     for name in ("first", "third", "fourth"):
         assert json.loads((out / name / "run.json").read_text())["status"] == "complete"
     assert json.loads((out / "dies" / "run.json").read_text())["status"] == "running"  # it never got to say
+
+
+@contextlib.contextmanager
+def _tmpfs(where, options):
+    """A tmpfs mounted at ``where`` (``options``: ``size=...``, ``ro``); the test is
+    skipped where the machine does not let this process mount one."""
+    where.mkdir()
+    proc = subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(where)], capture_output=True, text=True)
+    if proc.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs here ({proc.stderr.strip() or proc.returncode}); "
+                    "the injected-ENOSPC test covers the writer")
+    try:
+        yield where
+    finally:
+        subprocess.run(["umount", str(where)], check=True)
+
+
+def _run_into(out, tmp, *extra):
+    return subprocess.run([sys.executable, "-m", "orchestrator", "run", str(PAPER), "--out", str(out), "--quiet",
+                           "--no-figures", *extra], cwd=PROJECT, capture_output=True, text=True, timeout=300,
+                          env={**os.environ, "TMPDIR": str(tmp)})
+
+
+def test_a_really_full_disk_keeps_whole_rows_and_says_how_the_run_ended(tmp_path, fmus):
+    """A 300 KiB tmpfs: the CSV fills it at its first block; the file is cut back to
+    its last whole row, and the room the run held back takes run.json and metrics.json."""
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    with _tmpfs(tmp_path / "disk", "size=300k") as disk:
+        proc = _run_into(disk / "out", tmp)
+        err = " ".join(proc.stderr.split())
+        assert proc.returncode == 1 and f"{disk / 'out' / 'timeseries.csv'}: No space left on device" in err, err
+        assert "Traceback" not in proc.stderr
+        text = (disk / "out" / "timeseries.csv").read_text()
+        rows = text.splitlines()[1:]
+        assert text.endswith("\n") and len(rows) > 100
+        complete = _run_into(tmp_path / "complete", tmp, "--stop", "1")
+        assert complete.returncode == 0
+        assert (tmp_path / "complete" / "timeseries.csv").read_text().startswith(text)  # the same rows, whole
+        run = json.loads((disk / "out" / "run.json").read_text())
+        assert run["status"] == "failed" and "No space left on device" in run["error"]
+        end = json.loads((disk / "out" / "metrics.json").read_text())["time_span"][1]
+        assert run["time_reached"] - 0.001 - 1e-9 <= end <= run["time_reached"]  # the step the CSV failed in, or the one before
+        assert not (disk / "out" / ".reserve").exists()
+    assert not list(tmp.iterdir())
+
+
+def test_a_read_only_results_folder_is_one_line_naming_it(tmp_path, fmus):
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    with _tmpfs(tmp_path / "ro", "ro,size=64k") as ro:
+        proc = _run_into(ro / "out", tmp)
+    err = " ".join(proc.stderr.split())
+    assert proc.returncode == 1 and f"{ro / 'out'}: Read-only file system" in err and "Traceback" not in err, err
+    assert not list(tmp.iterdir())

@@ -229,7 +229,8 @@ def test_an_ssp_run_stopped_by_sigterm_leaves_no_temporary_folder(tmp_path, fmus
     deadline, csv = time.monotonic() + 120, out / "timeseries.csv"
     while time.monotonic() < deadline and proc.poll() is None and not (csv.is_file() and csv.stat().st_size > 1e5):
         time.sleep(0.05)
-    assert {p.name.rsplit("_", 1)[0] for p in tmp.iterdir()} >= {"teleop_ssp", "teleop_run"}
+    names = [p.name for p in tmp.iterdir()]
+    assert any(n.startswith("teleop_ssp_") for n in names) and any(n.startswith("teleop_run_") for n in names)
     proc.send_signal(signal.SIGTERM)
     _, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 143, stderr

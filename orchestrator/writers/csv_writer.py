@@ -2,8 +2,9 @@
 
 A header ``time,<instance.variable>,...`` and one line per recorded point: the time
 in seconds and every value, each number in Python's shortest round-trip form
-(``repr``), so the text reads back to the same doubles. Lines are appended at every
-flush: a run that is killed leaves every row up to its last flush.
+(``repr``), so the text reads back to the same doubles. Each block of lines is
+appended whole as the recorder writes it: a run that is killed leaves every row up to
+its last block, and a full disk cuts the file back to the last whole block.
 """
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ import numpy as np
 
 from teleopmodels.timebase import to_seconds
 
-from ..files import create_streamed
+from ..files import GrowingFile
 from . import Column
 
 
@@ -28,15 +29,15 @@ class CsvWriter:
         self._file = None
 
     def open(self, columns: Sequence[Column], metadata: Mapping[str, str]) -> None:
-        self._file = create_streamed(self.path)
-        self._file.write((",".join(["time"] + [c.name for c in columns]) + "\n").encode())
+        self._file = GrowingFile(self.path)
+        self._file.append((",".join(["time"] + [c.name for c in columns]) + "\n").encode())
 
     def write(self, ticks: np.ndarray, values: np.ndarray) -> None:
         rows = np.column_stack([to_seconds(ticks), values]).tolist()
-        self._file.write("".join(",".join(map(repr, row)) + "\n" for row in rows).encode())
+        self._file.append("".join(",".join(map(repr, row)) + "\n" for row in rows).encode())
 
     def flush(self) -> None:
-        self._file.flush()
+        pass  # every block is handed to the system as it is written
 
     def close(self, complete: bool) -> None:
         if self._file is not None:
