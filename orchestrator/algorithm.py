@@ -33,7 +33,11 @@ stage order, and every output is read once more.
 The run, and its end
 --------------------
 Observers see the start values, every step, and the end (:mod:`.observers`). A run
-ends at its stop time (every FMU gets ``fmi2Terminate``), at a failed FMU call
+ends at its stop time (every FMU gets ``fmi2Terminate``); when an FMU ends its own
+simulation (a step returns fmi2Discard and the FMU reports ``fmi2Terminated``), at the
+communication point before that step, a normal end too (:class:`ModelTerminated`,
+``RunStats.ended_by``): the whole system stops there, since the others' outputs past
+it would mix times and the model that ended defines the experiment's end; at a failed FMU call
 (:class:`~orchestrator.slave.SlaveError`), or after :meth:`MasterAlgorithm.request_stop`
 (a signal): the step in progress is finished, then :class:`RunInterrupted` is raised.
 Either way every observer's ``on_end`` runs first, and the instances are freed.
@@ -56,6 +60,8 @@ from .observers import Observer
 from .scenario import System
 
 LOG = logging.getLogger("orchestrator")
+#: The FMI 2.0 status fmi2Discard: a step not done, or (with fmi2Terminated) a model's end.
+FMI2_DISCARD = 2
 MAX_INIT_SWEEPS = 10
 
 
@@ -78,6 +84,20 @@ class RunStats:
     wall_time: float
     stop_ticks: int
     fmu_time: dict[str, float] | None = None
+    #: The FMU that ended the run by ending its own simulation, if one did.
+    ended_by: "ModelTerminated | None" = None
+
+
+class ModelTerminated(Exception):
+    """An FMU ended its own simulation: a step returned fmi2Discard and the FMU reports
+    ``fmi2Terminated``. Not an error: the run ends at the communication point before
+    that step (``instance``, its ``fmi2LastSuccessfulTime`` ``last_successful_time``
+    (s), and the time ``t`` (s) the step started at)."""
+
+    def __init__(self, instance: str, last_successful_time: float, t: float) -> None:
+        super().__init__(f"{instance} ended its simulation (fmi2Terminated) at t = {last_successful_time:.9g} s; "
+                         f"the run ends at the communication point before, t = {t:.9g} s")
+        self.instance, self.last_successful_time, self.t = instance, last_successful_time, t
 
 
 def _timed(fn, name: str, totals: dict[str, float]):
@@ -114,26 +134,31 @@ class MasterAlgorithm:
         self._signal = signal
 
     def _stage_plan(self, execution: Execution, fmu_time: dict[str, float] | None = None):
-        """Per stage: the input fills and the raw FMI calls of the hot loop (timed
-        per instance into ``fmu_time`` when it is given)."""
+        """Per stage: the input fills, the casts into the typed input buffers, the raw
+        FMI calls of the hot loop, and the casts out of the typed output buffers (each
+        call timed per instance into ``fmu_time`` when it is given)."""
         plan = []
         for stage in self.stages:
             fills = [execution.fills[n] for n in stage if len(execution.fills[n][1])]
-            sets, steps, gets = [], [], []
+            casts_in, sets, steps, gets, casts_out = [], [], [], [], []
             for n in stage:
                 slave = execution.slaves[n]
-                set_call, (step_fn, comp), get_call = slave.calls()
+                set_calls, (step_fn, comp), get_calls = slave.calls()
                 if fmu_time is not None:
                     fmu_time.setdefault(n, 0.0)
-                    wrap = lambda c: None if c is None else (_timed(c[0], n, fmu_time), c[1])  # noqa: E731
-                    set_call, get_call = wrap(set_call), wrap(get_call)
+                    set_calls = [(_timed(fn, n, fmu_time), *rest) for fn, *rest in set_calls]
+                    get_calls = [(_timed(fn, n, fmu_time), *rest) for fn, *rest in get_calls]
                     step_fn = _timed(step_fn, n, fmu_time)
-                if set_call:
-                    sets.append((*set_call, slave))
+                for fn, args, name, cast in set_calls:
+                    sets.append((fn, args, name, slave))
+                    if cast is not None:
+                        casts_in.append(cast)
                 steps.append((step_fn, comp, slave))
-                if get_call:
-                    gets.append((*get_call, slave))
-            plan.append((stage, fills, sets, steps, gets))
+                for fn, args, name, cast in get_calls:
+                    gets.append((fn, args, name, slave))
+                    if cast is not None:
+                        casts_out.append(cast)
+            plan.append((stage, fills, casts_in, sets, steps, gets, casts_out))
         return plan
 
     def _initialize(self, execution: Execution) -> None:
@@ -169,11 +194,16 @@ class MasterAlgorithm:
             self._initialize(execution)
             started: list[Observer] = []
             error: BaseException | None = None
+            ended_by: ModelTerminated | None = None
             try:
                 for obs in self.observers:
                     obs.on_start(self.layout.index, self.ticks, execution.values)
                     started.append(obs)
-                self._step_loop(self._stage_plan(execution, fmu_time), execution.values)
+                try:
+                    self._step_loop(self._stage_plan(execution, fmu_time), execution.values)
+                except ModelTerminated as end:  # a normal end: every FMU is terminated below
+                    LOG.info("%s", end)
+                    ended_by = end
                 if self._halt[0]:
                     raise RunInterrupted(f"interrupted at t = {to_seconds(self.ticks):.9g} s", self._signal)
                 for s in execution.slaves.values():
@@ -190,11 +220,12 @@ class MasterAlgorithm:
                         failures.append(exc)
                 if failures and error is None:
                     raise failures[0]
-        return RunStats(self.steps, time.perf_counter() - wall0, self.ticks, fmu_time)
+        return RunStats(self.steps, time.perf_counter() - wall0, self.ticks, fmu_time, ended_by)
 
     def _step_loop(self, plan, values: np.ndarray) -> None:
         ex, observers, halt = self.system.experiment, self.observers, self._halt
         take = values.take  # the method: numpy's module-level take adds a Python layer
+        copyto = np.copyto
         events = self.layout.events if ex.variable_step and len(self.layout.events) else None
         start, stop, step, min_step = ex.start, ex.stop, ex.step, ex.min_step
         ticks, steps = start, 0
@@ -211,21 +242,28 @@ class MasterAlgorithm:
                 if nxt - ticks < min_step and nxt != stop:
                     nxt = min(ticks + min_step, stop)
                 t, h = ticks / TICKS_PER_SECOND, (nxt - ticks) / TICKS_PER_SECOND
-                for _, fills, sets, stepping, gets in plan:
+                for _, fills, casts_in, sets, stepping, gets, casts_out in plan:
                     for buf, idx in fills:
                         take(idx, out=buf, mode="clip")
-                    for fn, args, slave in sets:
+                    for dst, src in casts_in:
+                        copyto(dst, src, casting="unsafe")
+                    for fn, args, name, slave in sets:
                         status = fn(*args)
                         if status > 1:
-                            slave.fail("fmi2SetReal", status, t)
+                            slave.fail(name, status, t)
                     for fn, comp, slave in stepping:
                         status = fn(comp, t, h, 1)
                         if status > 1:
+                            last = slave.ended_itself() if status == FMI2_DISCARD else None
+                            if last is not None:
+                                raise ModelTerminated(slave.name, last, t)
                             slave.fail(f"fmi2DoStep(h = {h:.9g} s)", status, t)
-                    for fn, args, slave in gets:
+                    for fn, args, name, slave in gets:
                         status = fn(*args)
                         if status > 1:
-                            slave.fail("fmi2GetReal", status, t + h)
+                            slave.fail(name, status, t + h)
+                    for dst, src in casts_out:
+                        copyto(dst, src, casting="unsafe")
                 ticks = nxt
                 steps += 1
                 for obs in observers:

@@ -170,7 +170,16 @@ def main(argv: list[str] | None = None) -> int:
     stderr = logging.StreamHandler()
     stderr.setLevel(logging.WARNING)  # details go to results/<scenario>/run.log
     stderr.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
+    stderr.addFilter(lambda record: getattr(record, "console", True))  # the error line is printed below, once
     logging.getLogger().addHandler(stderr)
+    try:
+        return _command(args, console)
+    finally:
+        logging.getLogger().removeHandler(stderr)  # main() may run many times in one process (tests)
+
+
+def _command(args: argparse.Namespace, console: Console) -> int:
+    """Run the command ``args`` names; its exit status."""
     try:
         if args.command == "build":
             built = build.ensure_built(args.models or None, force=args.force)
@@ -178,7 +187,9 @@ def main(argv: list[str] | None = None) -> int:
         elif args.command == "run":
             system = load_system(args.scenario, args.stop, args.step, args.coupling, args.record_interval, args.format)
             out = _out_folder(args.out, args.scenario)
-            run_scenario(system, out, figures_on=not args.no_figures, quiet=args.quiet)
+            _, stats = run_scenario(system, out, figures_on=not args.no_figures, quiet=args.quiet)
+            if stats.ended_by:
+                console.print(escape(str(stats.ended_by)), highlight=False)
             console.print(f"results written to {escape(str(out))}")
         elif args.command == "export-ssp":
             console.print(f"SSP written to {escape(str(ssp.export(load_system(args.scenario), args.out)))}")

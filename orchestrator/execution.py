@@ -60,14 +60,15 @@ class Execution:
                 isolation.claim(name, inst.fmu, unzipped[inst.fmu])
             slave = Slave(name, inst.md, unzipped[inst.fmu])
             self.slaves[name] = slave
-            slave.instantiate(to_seconds(ex.start), to_seconds(ex.stop))
+            slave.instantiate(to_seconds(ex.start), to_seconds(ex.stop), ex.tolerance)
             slave.set_parameters(inst.parameters)
             input_names, sources = layout.fills[name]
             inputs = np.zeros(len(input_names))
             out_names, offset = layout.reads[name], layout.offsets[name]
-            slave.bind([inst.variables[v].valueReference for v in input_names], inputs,
+            slave.bind([inst.variables[v].valueReference for v in input_names],
+                       [inst.variables[v].type for v in input_names], inputs,
                        [inst.variables[v].valueReference for v in out_names],
-                       self.values[offset:offset + len(out_names)])
+                       [inst.variables[v].type for v in out_names], self.values[offset:offset + len(out_names)])
             self.fills[name] = (inputs, sources)
 
     def __exit__(self, *exc) -> None:

@@ -75,6 +75,13 @@ def bundled_units(fmu: Path) -> dict[str, Unit]:
     return _FROM_ZIP[key]
 
 
+def runs_in_python(fmu: Path) -> bool:
+    """Whether ``fmu`` is a pythonfmu FMU: its execution tool is the Python interpreter
+    it is loaded into (it declares ``needsExecutionTool``)."""
+    with zipfile.ZipFile(fmu) as z:
+        return "resources/slavemodule.txt" in z.namelist()
+
+
 def extracted_units(folder: Path) -> dict[str, Unit]:
     """The Python units of an FMU unzipped into ``folder``."""
     return _units({p.relative_to(folder).as_posix(): p.read_bytes()

@@ -1,8 +1,9 @@
 """Provenance of a run: ``run.json``, what produced it and how it ended.
 
 Written when the run starts (``status: running``) and again when it ends, with
-``status`` ``complete``, ``failed`` or ``interrupted``, the error if any, the steps
-taken, the simulation time reached and the wall time.
+``status`` ``complete``, ``terminated`` (an FMU ended its own simulation:
+``terminated_by``), ``failed`` or ``interrupted``, the error if any, the steps taken,
+the simulation time reached and the wall time.
 """
 from __future__ import annotations
 
@@ -62,8 +63,8 @@ def provenance(system: System, argv: list[str]) -> dict:
 
 def ended(record: dict, status: str, steps: int, reached: float, wall_time: float,
           error: BaseException | None = None) -> dict:
-    """``record`` with how the run ended: ``status`` (``complete``, ``failed`` or
-    ``interrupted``), the steps taken, the simulation time reached (s), the wall time
+    """``record`` with how the run ended: ``status`` (``complete``, ``terminated``,
+    ``failed`` or ``interrupted``), the steps taken, the simulation time reached (s), the wall time
     (s) and the error's message."""
     out = {**record, "status": status, "steps": steps, "time_reached": reached, "wall_time_s": wall_time}
     if error is not None:

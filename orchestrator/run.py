@@ -57,7 +57,7 @@ def columns(system: System, names: Sequence[str]) -> list[Column]:
         inst, _, var = name.partition(".")
         v = system.instances[inst].variables[var]
         out.append(Column(name, v.unit or (v.declaredType.unit if v.declaredType else None) or "",
-                          v.description or "", v.causality))
+                          v.description or "", v.causality, v.type))
     return out
 
 
@@ -198,6 +198,7 @@ def _run(algorithm: MasterAlgorithm, out: Path, record: dict, metrics: MetricsOb
     except BaseException as exc:
         reserve.unlink(missing_ok=True)
         status = "interrupted" if isinstance(exc, (RunInterrupted, KeyboardInterrupt)) else "failed"
+        LOG.error("run %s: %s: %s", status, type(exc).__name__, exc, extra={"console": False})  # for run.log
         write_atomically(out / "run.json", json.dumps(provenance.ended(
             record, status, algorithm.steps, to_seconds(algorithm.ticks), time.perf_counter() - wall0, exc),
             indent=2) + "\n")
@@ -206,8 +207,12 @@ def _run(algorithm: MasterAlgorithm, out: Path, record: dict, metrics: MetricsOb
         raise
     reserve.unlink(missing_ok=True)
     LOG.info("%d steps in %.3f s", stats.steps, stats.wall_time)
-    write_atomically(out / "run.json", json.dumps(provenance.ended(
-        record, "complete", stats.steps, to_seconds(stats.stop_ticks), stats.wall_time), indent=2) + "\n")
+    ended = provenance.ended(record, "terminated" if stats.ended_by else "complete", stats.steps,
+                             to_seconds(stats.stop_ticks), stats.wall_time)
+    if stats.ended_by:
+        ended["terminated_by"] = {"instance": stats.ended_by.instance,
+                                  "last_successful_time": stats.ended_by.last_successful_time}
+    write_atomically(out / "run.json", json.dumps(ended, indent=2) + "\n")
     return stats
 
 

@@ -26,7 +26,7 @@ import jsonschema
 from fmpy import read_model_description
 from fmpy.model_description import ModelDescription, ScalarVariable
 
-from teleopmodels.timebase import NotWholeTicks, to_ticks
+from teleopmodels.timebase import NotWholeTicks, nearest_tick, to_seconds, to_ticks
 
 from . import archives, coupling as schemes, isolation
 from . import writers
@@ -65,22 +65,27 @@ class Instance:
         return False
 
     def outputs(self) -> list[ScalarVariable]:
-        return [v for v in self.md.modelVariables if v.causality == "output" and v.type == "Real"]
+        """The outputs the master can read: every one but the String ones."""
+        return [v for v in self.md.modelVariables if v.causality == "output" and v.type != "String"]
 
 
 @dataclass(frozen=True)
 class Connection:
-    """``source.output -> destination.input`` (Real)."""
+    """``source.output -> destination.input``: both of one number type, or (``convert``)
+    an Integer, Enumeration or Boolean output into a Real input."""
 
     source: str
     output: str
     destination: str
     input: str
+    convert: bool = False
 
 
 @dataclass(frozen=True)
 class Experiment:
-    """Start, stop, nominal and minimum step as integer ticks, and the coupling scheme."""
+    """Start, stop, nominal and minimum step as integer ticks, the coupling scheme,
+    whether steps shorten to reach announced events, and the relative tolerance
+    handed to the FMUs (``None``: none given)."""
 
     start: int
     stop: int
@@ -88,6 +93,7 @@ class Experiment:
     min_step: int
     coupling: str
     variable_step: bool
+    tolerance: float | None = None
 
 
 @dataclass(frozen=True)
@@ -168,6 +174,7 @@ def with_overrides(system: System, stop: float | None = None, step: float | None
     if (new.stop - new.start) // new.step > MAX_STEPS:
         raise ScenarioError(system.file, "--stop" if stop is not None else "--step",
                             f"more than {MAX_STEPS} steps of the nominal step")
+    _check_capabilities(system.file, system.instances, new)
     return dataclasses.replace(system, experiment=new, recording=dataclasses.replace(rec, **recording))
 
 
@@ -203,6 +210,76 @@ def matches(name: str, pattern: str) -> bool:
     """Whether the output ``name`` is what a recording ``pattern`` names: the name
     itself (``master_plant.q[1]``, whose brackets are no character class), or a glob."""
     return name == pattern or fnmatch.fnmatchcase(name, pattern)
+
+
+def _check_capabilities(file: Path, instances: dict[str, "Instance"], ex: Experiment) -> None:
+    """Refuse a system whose FMUs declare what this master cannot give them: an
+    execution tool (but Python, which a pythonfmu FMU needs and has here), a second instance of an FMU that allows one per process, or a
+    communication step that varies for an FMU that cannot handle it."""
+    announced = [f"{n}.next_event_time" for n, inst in instances.items()
+                 if getattr(inst.variables.get("next_event_time"), "causality", None) == "output"]
+    per_file: dict[Path, list[str]] = {}
+    for name, inst in instances.items():
+        where, cs = f"$.instances.{name}.fmu", inst.md.coSimulation
+        per_file.setdefault(inst.fmu, []).append(name)
+        if cs.needsExecutionTool and not isolation.runs_in_python(inst.fmu):
+            raise ScenarioError(file, where, f"{inst.fmu.name} needs its execution tool (needsExecutionTool), "
+                                             "which this master cannot start")
+        if cs.canBeInstantiatedOnlyOncePerProcess and len(per_file[inst.fmu]) > 1:
+            raise ScenarioError(file, where, f"{inst.fmu.name} can be instantiated only once per process "
+                                             f"(canBeInstantiatedOnlyOncePerProcess); '{per_file[inst.fmu][0]}' is one")
+        if cs.canHandleVariableCommunicationStepSize:
+            continue
+        fixed = f"{inst.fmu.name} cannot handle a variable communication step size, so every step must be " \
+                f"the nominal {to_seconds(ex.step):g} s"
+        if ex.variable_step and announced:
+            raise ScenarioError(file, where, f"{fixed}, but {announced[0]} shortens steps to its events: "
+                                             "set experiment.variable_step to false")
+        if (ex.stop - ex.start) % ex.step:
+            raise ScenarioError(file, where, f"{fixed}, but the last step to the stop time would be shorter")
+        own = inst.md.defaultExperiment.stepSize if inst.md.defaultExperiment else None
+        if own is not None and nearest_tick(float(own)) != ex.step:
+            raise ScenarioError(file, where, f"{fixed}, and its own (DefaultExperiment stepSize) is {float(own):g} s")
+
+
+def connection_refused(source: str, destination: str, convert: bool) -> str | None:
+    """Why an output of FMI type ``source`` cannot feed an input of type
+    ``destination`` (``convert``: the connection asks for a conversion to Real), or
+    ``None``."""
+    if "String" in (source, destination):
+        return "String values are not connected (the master's value vector holds numbers)"
+    if source == destination:
+        return "convert is only for an Integer, Enumeration or Boolean output into a Real input" if convert else None
+    if destination == "Real" and source in ("Integer", "Enumeration", "Boolean"):
+        return None if convert else 'a different type: add {"convert": true} to pass its value as a Real'
+    return "a different type, and only an Integer, Enumeration or Boolean output converts (into a Real input)"
+
+
+def article(word: str) -> str:
+    """``word`` with its indefinite article: "an input", "a local"."""
+    return f"{'an' if word[:1] in 'aeiou' else 'a'} {word}"
+
+
+def initial_of(var: ScalarVariable) -> str:
+    """The variable's ``initial``, or the FMI 2.0 default for its causality and
+    variability when the model description leaves it out."""
+    if var.initial:
+        return var.initial
+    if var.causality in ("parameter", "input") or var.variability == "constant":
+        return "exact"
+    return "calculated"
+
+
+def not_settable(var: ScalarVariable) -> str | None:
+    """Why FMI 2.0 forbids giving ``var`` a value before initialization (``None``
+    when it allows it: a parameter, an input, a non-constant variable whose
+    ``initial`` is exact or approx)."""
+    if var.variability == "constant":
+        return "is a constant"
+    if var.causality in ("parameter", "input") or initial_of(var) in ("exact", "approx"):
+        return None
+    return (f"is {article(var.causality)} with initial=\"{initial_of(var)}\": FMI 2.0 lets a master set only "
+            "parameters, inputs and variables whose initial is exact or approx")
 
 
 def _typed(value, kind: str) -> bool:
@@ -305,8 +382,15 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
             var = inst.variables.get(pname)
             if var is None:
                 raise ScenarioError(file, ppath, f"{md.modelName} has no variable '{pname}'")
-            if var.causality != "parameter":
-                raise ScenarioError(file, ppath, f"'{pname}' of {md.modelName} is an {var.causality}, not a parameter")
+            why = not_settable(var)
+            if why:
+                raise ScenarioError(file, ppath, f"'{pname}' of {md.modelName} {why}")
+            if var.type == "Enumeration" and isinstance(value, str):  # an item by its name
+                items = {item.name: int(item.value) for item in (var.declaredType.items if var.declaredType else [])}
+                if value not in items:
+                    raise ScenarioError(file, ppath, f"'{pname}' of {md.modelName} has no item '{value}' "
+                                                     f"(items: {', '.join(items) or 'none declared'})")
+                value = items[value]
             if not _typed(value, var.type):
                 raise ScenarioError(file, ppath, f"'{pname}' of {md.modelName} is {var.type}, got {json.dumps(value)}")
             inst.parameters[pname] = (var.type, var.valueReference, float(value) if var.type == "Real" else value)
@@ -324,12 +408,13 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
         if var is None:
             raise ScenarioError(file, path, f"{instances[inst_name].md.modelName} instance '{inst_name}' has no variable '{var_name}'")
         if var.causality != causality:
-            raise ScenarioError(file, path, f"'{ref}' is an {var.causality}; a connection needs an {causality} here")
+            raise ScenarioError(file, path, f"'{ref}' is {article(var.causality)}; a connection needs {article(causality)} here")
         return inst_name, var
 
     connections: list[Connection] = []
     fed: dict[str, str] = {}
-    for i, (src, dst) in enumerate(doc["connections"]):
+    for i, (src, dst, *options) in enumerate(doc["connections"]):
+        convert = bool(options and options[0].get("convert"))
         try:
             srcs, dsts = expand(src), expand(dst)
         except ValueError as exc:
@@ -339,12 +424,18 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
         for s_ref, d_ref in zip(srcs, dsts):
             s_inst, s_var = variable(s_ref, f"$.connections[{i}][0]", "output")
             d_inst, d_var = variable(d_ref, f"$.connections[{i}][1]", "input")
-            if s_var.type != d_var.type or s_var.type != "Real":
-                raise ScenarioError(file, f"$.connections[{i}]", f"type mismatch: '{s_ref}' is {s_var.type}, '{d_ref}' is {d_var.type} (only Real connections)")
+            why = connection_refused(s_var.type, d_var.type, convert)
+            if why:
+                raise ScenarioError(file, f"$.connections[{i}]", f"'{s_ref}' is {s_var.type}, '{d_ref}' is {d_var.type}: {why}")
             if d_ref in fed:
                 raise ScenarioError(file, f"$.connections[{i}][1]", f"input '{d_ref}' is already connected to '{fed[d_ref]}'")
             fed[d_ref] = s_ref
-            connections.append(Connection(s_inst, s_var.name, d_inst, d_var.name))
+            connections.append(Connection(s_inst, s_var.name, d_inst, d_var.name, convert))
+    for name, inst in instances.items():
+        for pname in inst.parameters:
+            if f"{name}.{pname}" in fed:
+                raise ScenarioError(file, f"$.instances.{name}.parameters['{pname}']",
+                                    f"input '{pname}' is connected to '{fed[f'{name}.{pname}']}', which sets it")
 
     ex = doc["experiment"]
     start = ticks(file, "$.experiment.start", ex.get("start", 0.0))
@@ -358,8 +449,12 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
         raise ScenarioError(file, "$.experiment.min_step", "min_step must be positive and at most step")
     if (stop - start) // step > MAX_STEPS:
         raise ScenarioError(file, "$.experiment.stop", f"more than {MAX_STEPS} steps of the nominal step")
+    tolerance = ex.get("tolerance")
+    if tolerance is not None and not math.isfinite(tolerance):
+        raise ScenarioError(file, "$.experiment.tolerance", "must be a finite number")
     experiment = Experiment(start, stop, step, min_step, ex.get("coupling", schemes.DEFAULT),
-                            ex.get("variable_step", True))
+                            ex.get("variable_step", True), tolerance)
+    _check_capabilities(file, instances, experiment)
 
     rec = doc.get("recording", {})
     all_outputs = [(n, v.name) for n, inst in instances.items() for v in inst.outputs()]
@@ -368,7 +463,11 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
     for j, pattern in enumerate(patterns):
         hits = [o for o in all_outputs if matches(f"{o[0]}.{o[1]}", pattern)]
         if not hits:
-            raise ScenarioError(file, f"$.recording.variables[{j}]", f"'{pattern}' matches no Real output")
+            strings = [f"{n}.{v.name}" for n, inst in instances.items() for v in inst.md.modelVariables
+                       if v.causality == "output" and v.type == "String" and matches(f"{n}.{v.name}", pattern)]
+            raise ScenarioError(file, f"$.recording.variables[{j}]", f"'{pattern}' matches only String outputs "
+                                f"({', '.join(strings[:3])}), which are not recorded" if strings else
+                                f"'{pattern}' matches no output")
         recorded += [o for o in hits if o not in recorded]
     interval = _interval(file, "$.recording.interval", rec["interval"]) if "interval" in rec else None
     recording = Recording(tuple(patterns), tuple(recorded), interval, tuple(dict.fromkeys(rec.get("formats", ["csv"]))))

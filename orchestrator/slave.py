@@ -19,11 +19,12 @@ from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+from fmpy.fmi2 import (FMU2Slave, fmi2LastSuccessfulTime, fmi2Terminated, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 from fmpy.model_description import ModelDescription
 
 FMU_LOG = logging.getLogger("orchestrator.fmu")
+LOG = logging.getLogger("orchestrator")
 _STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 _LEVEL = (logging.DEBUG, logging.WARNING, logging.WARNING, logging.ERROR, logging.CRITICAL, logging.INFO)
 _libc = ctypes.CDLL(None)
@@ -64,6 +65,20 @@ _CALLBACKS.allocateMemory = fmi2CallbackAllocateMemoryTYPE(_libc.calloc)
 _CALLBACKS.freeMemory = fmi2CallbackFreeMemoryTYPE(_libc.free)
 
 
+#: The FMI 2.0 call family of each variable type (an Enumeration is got and set as an Integer).
+CALL_KIND = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean"}
+
+
+def _runs(vrs: Sequence[int], kinds: Sequence[str]):
+    """``(call kind, value references, start, stop)`` for each run of one call kind."""
+    runs, start = [], 0
+    for i in range(1, len(vrs) + 1):
+        if i == len(vrs) or CALL_KIND[kinds[i]] != CALL_KIND[kinds[start]]:
+            runs.append((CALL_KIND[kinds[start]], list(vrs[start:i]), start, i))
+            start = i
+    return runs
+
+
 class Slave:
     """An instantiated FMU: typed parameter setting, bound input/output buffers."""
 
@@ -72,14 +87,9 @@ class Slave:
         self.md = md
         self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=str(unzip_dir),
                               modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-        dll = self._fmu.dll
-        self._set_real = dll["fmi2SetReal"]
-        self._get_real = dll["fmi2GetReal"]
-        self._do_step = dll["fmi2DoStep"]
-        vr_p, real_p = ctypes.POINTER(ctypes.c_uint), ctypes.POINTER(ctypes.c_double)
-        for f in (self._set_real, self._get_real):
-            f.argtypes = [ctypes.c_void_p, vr_p, ctypes.c_size_t, real_p]
-            f.restype = ctypes.c_int
+        self._do_step = self._fmu.dll["fmi2DoStep"]
+        self._sets: list[tuple] = []
+        self._gets: list[tuple] = []
         self._do_step.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int]
         self._do_step.restype = ctypes.c_int
         self._component = None
@@ -104,18 +114,22 @@ class Slave:
             raise SlaveError(self.name, call, status, self.time) from exc
 
     # -- life cycle ---------------------------------------------------------------
-    def instantiate(self, start: float, stop: float) -> None:
+    def instantiate(self, start: float, stop: float, tolerance: float | None = None) -> None:
+        """``fmi2Instantiate`` (logging on, messages to the ``orchestrator.fmu`` logger)
+        and ``fmi2SetupExperiment`` with the start and stop time (s) and the relative
+        ``tolerance`` (none given when ``None``)."""
         self._checked("fmi2Instantiate", self._fmu.instantiate, False, _CALLBACKS, True)
         self._component = self._fmu.component
         self.time = start
-        self._checked("fmi2SetupExperiment", self._fmu.setupExperiment, None, start, stop)
+        self._checked("fmi2SetupExperiment", self._fmu.setupExperiment, tolerance, start, stop)
 
     def set_parameters(self, values: Mapping[str, tuple[str, int, object]]) -> None:
         """Set start values: ``{name: (type, value reference, value)}``."""
         for name, (kind, vr, value) in values.items():
+            call = "Integer" if kind == "Enumeration" else kind  # FMI 2.0 sets an Enumeration as an Integer
             setter = {"Real": self._fmu.setReal, "Integer": self._fmu.setInteger,
-                      "Boolean": self._fmu.setBoolean, "String": self._fmu.setString}[kind]
-            self._checked(f"fmi2Set{kind}({name})", setter, [vr], [value])
+                      "Boolean": self._fmu.setBoolean, "String": self._fmu.setString}[call]
+            self._checked(f"fmi2Set{call}({name})", setter, [vr], [value])
 
     def enter_initialization_mode(self) -> None:
         self._checked("fmi2EnterInitializationMode", self._fmu.enterInitializationMode)
@@ -131,36 +145,61 @@ class Slave:
             self._fmu.freeInstance()
             self._component = None
 
+    def ended_itself(self) -> float | None:
+        """After a step returned fmi2Discard: the FMU's ``fmi2LastSuccessfulTime`` (s)
+        if it reports ``fmi2Terminated`` (it ended its own simulation, a normal end in
+        FMI 2.0), else ``None`` (the step was refused)."""
+        try:
+            if self._fmu.getBooleanStatus(fmi2Terminated):
+                return self._fmu.getRealStatus(fmi2LastSuccessfulTime)
+        except Exception:  # noqa: BLE001 - an FMU that cannot say did not end itself
+            LOG.debug("%s: no fmi2Terminated status", self.name, exc_info=True)
+        return None
+
     def get_real(self, vrs: Sequence[int]) -> list[float]:
         """Unbuffered read (initialization, analysis), checked."""
         return self._checked("fmi2GetReal", self._fmu.getReal, list(vrs))
 
     # -- the stepping path --------------------------------------------------------
-    def bind(self, input_vrs: Sequence[int], inputs: np.ndarray,
-             output_vrs: Sequence[int], outputs: np.ndarray) -> None:
+    def bind(self, input_vrs: Sequence[int], input_kinds: Sequence[str], inputs: np.ndarray,
+             output_vrs: Sequence[int], output_kinds: Sequence[str], outputs: np.ndarray) -> None:
         """Bind the connected inputs and the read outputs to float64 buffers.
 
-        ``outputs`` may be a contiguous view into the master's value vector, so
-        that ``get_outputs`` writes the values where the connections read them.
+        ``outputs`` may be a contiguous view into the master's value vector, so that
+        ``get_outputs`` writes the values where the connections read them. The kinds
+        (FMI types: Real, Integer, Enumeration, Boolean) come in runs of one call each;
+        values of the other types pass through int32 buffers, exactly (a float64 holds
+        every 32-bit Integer).
         """
         for buf in (inputs, outputs):
             if buf.dtype != np.float64 or not buf.flags.c_contiguous:
                 raise ValueError("buffers must be contiguous float64 arrays")
-        self._in_vr = (ctypes.c_uint * len(input_vrs))(*input_vrs)
-        self._in_n, self._in_buf = len(input_vrs), inputs
-        self._in_p = inputs.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
-        self._out_vr = (ctypes.c_uint * len(output_vrs))(*output_vrs)
-        self._out_n, self._out_buf = len(output_vrs), outputs
-        self._out_p = outputs.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+        self._sets = [self._call("Set", vrs, kind, inputs[a:b]) for kind, vrs, a, b in _runs(input_vrs, input_kinds)]
+        self._gets = [self._call("Get", vrs, kind, outputs[a:b]) for kind, vrs, a, b in _runs(output_vrs, output_kinds)]
 
-    def calls(self) -> tuple[tuple | None, tuple, tuple | None]:
-        """The per-step calls as ``(function, arguments)`` for the master's hot loop:
-        set the bound inputs, do a step (arguments after the time and step size), get
-        the bound outputs. Set/get are ``None`` when nothing is bound. Each function
-        returns the FMI status, which the caller must check (see :meth:`fail`)."""
-        set_call = (self._set_real, (self._component, self._in_vr, self._in_n, self._in_p)) if self._in_n else None
-        get_call = (self._get_real, (self._component, self._out_vr, self._out_n, self._out_p)) if self._out_n else None
-        return set_call, (self._do_step, self._component), get_call
+    def _call(self, verb: str, vrs: Sequence[int], kind: str, values: np.ndarray) -> tuple:
+        """``(function, arguments, FMI call name, cast)`` for one typed run: the cast
+        ``(destination, source)`` copies between ``values`` and the int32 buffer the
+        call reads or fills (``None`` for Real, which reads and fills ``values``)."""
+        name = f"fmi2{verb}{kind}"
+        fn = self._fmu.dll[name]
+        vr = (ctypes.c_uint * len(vrs))(*vrs)
+        if kind == "Real":
+            buf, cast, c_type = values, None, ctypes.c_double
+        else:
+            buf = np.zeros(len(vrs), dtype=np.int32)
+            cast, c_type = ((buf, values) if verb == "Set" else (values, buf)), ctypes.c_int
+        fn.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_uint), ctypes.c_size_t, ctypes.POINTER(c_type)]
+        fn.restype = ctypes.c_int
+        return fn, (self._component, vr, len(vrs), buf.ctypes.data_as(ctypes.POINTER(c_type))), name, cast
+
+    def calls(self) -> tuple[list[tuple], tuple, list[tuple]]:
+        """The per-step calls for the master's hot loop: the typed input sets, the step
+        (function and component), the typed output gets, each set or get as
+        ``(function, arguments, FMI call name, cast)`` (see :meth:`_call`): a set's cast
+        comes before its call, a get's after. Each function returns the FMI status,
+        which the caller must check (see :meth:`fail`)."""
+        return self._sets, (self._do_step, self._component), self._gets
 
     def fail(self, call: str, status: int, time: float) -> None:
         """Raise the :class:`SlaveError` for a call of the hot loop that failed."""
@@ -169,13 +208,17 @@ class Slave:
 
     def set_inputs(self) -> None:
         """Set the bound inputs (checked)."""
-        if self._in_n:
-            self._check("fmi2SetReal", self._set_real(self._component, self._in_vr, self._in_n, self._in_p))
+        for fn, args, name, cast in self._sets:
+            if cast is not None:
+                np.copyto(*cast, casting="unsafe")
+            self._check(name, fn(*args))
 
     def get_outputs(self) -> None:
         """Read the bound outputs into their buffer (checked)."""
-        if self._out_n:
-            self._check("fmi2GetReal", self._get_real(self._component, self._out_vr, self._out_n, self._out_p))
+        for fn, args, name, cast in self._gets:
+            self._check(name, fn(*args))
+            if cast is not None:
+                np.copyto(*cast, casting="unsafe")
 
     def do_step(self, t: float, h: float) -> None:
         """One checked ``fmi2DoStep`` from t over h seconds."""

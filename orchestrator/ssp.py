@@ -54,6 +54,13 @@ def _q(ns: str, tag: str) -> str:
     return f"{{{ns}}}{tag}"
 
 
+def item_name(var, value: int) -> str | None:
+    """The name of the item of ``var``'s enumeration type with ``value`` (``None``
+    when the type has no such item)."""
+    items = var.declaredType.items if var.declaredType else []
+    return next((item.name for item in items if int(item.value) == value), None)
+
+
 def value_text(kind: str, value) -> str:
     """A parameter value as SSP and fmucontainer write it: ``true``/``false``, the
     shortest round-trip form of a Real, the integer or string itself."""
@@ -75,7 +82,9 @@ def system_structure(system: System) -> bytes:
         for var in inst.md.modelVariables:
             if var.causality in ("input", "output"):
                 conn = ET.SubElement(connectors, _q(SSD, "Connector"), name=var.name, kind=var.causality)
-                ET.SubElement(conn, _q(SSC, var.type))  # units stay in the FMU: SSP would need ssd:Units
+                kind = ET.SubElement(conn, _q(SSC, var.type))  # units stay in the FMU: SSP would need ssd:Units
+                if var.type == "Enumeration":
+                    kind.set("name", var.declaredType.name if var.declaredType else var.name)
         if inst.parameters:
             binding = ET.SubElement(ET.SubElement(comp, _q(SSD, "ParameterBindings")), _q(SSD, "ParameterBinding"))
             values = ET.SubElement(binding, _q(SSD, "ParameterValues"))
@@ -83,11 +92,17 @@ def system_structure(system: System) -> bytes:
             params = ET.SubElement(pset, _q(SSV, "Parameters"))
             for pname, (kind, _, value) in inst.parameters.items():
                 p = ET.SubElement(params, _q(SSV, "Parameter"), name=pname)
+                if kind == "Enumeration":  # SSV names the item; a value that is none goes as an Integer
+                    name = item_name(inst.variables[pname], value)
+                    kind, value = ("Enumeration", name) if name is not None else ("Integer", value)
                 ET.SubElement(p, _q(SSV, kind), value=value_text(kind, value))
     connections = ET.SubElement(sys_el, _q(SSD, "Connections"))
     for c in system.connections:
-        ET.SubElement(connections, _q(SSD, "Connection"), startElement=c.source, startConnector=c.output,
-                      endElement=c.destination, endConnector=c.input)
+        link = ET.SubElement(connections, _q(SSD, "Connection"), startElement=c.source, startConnector=c.output,
+                             endElement=c.destination, endConnector=c.input)
+        if c.convert:  # SSP 1.0 has no word for it: the annotation carries it
+            note = ET.SubElement(ET.SubElement(link, _q(SSD, "Annotations")), _q(SSC, "Annotation"), type=ANNOTATION)
+            ET.SubElement(note, _q(_TC, "Connection")).text = json.dumps({"convert": True})
     ex = system.experiment
     ET.SubElement(root, _q(SSD, "DefaultExperiment"), startTime=repr(to_seconds(ex.start)),
                   stopTime=repr(to_seconds(ex.stop)))
@@ -106,6 +121,8 @@ def scenario_sections(system: System) -> dict:
     carried["experiment"] = {"start": to_seconds(ex.start), "stop": to_seconds(ex.stop), "step": to_seconds(ex.step),
                              "min_step": to_seconds(ex.min_step), "coupling": ex.coupling,
                              "variable_step": ex.variable_step}
+    if ex.tolerance is not None:
+        carried["experiment"]["tolerance"] = ex.tolerance
     carried["recording"] = {"variables": list(rec.patterns), "formats": list(rec.formats)}
     if rec.interval is not None:
         carried["recording"]["interval"] = to_seconds(rec.interval)
@@ -171,8 +188,9 @@ def _unpacked(path: Path) -> Path:
 
 
 def _parameter(el: ET.Element):
-    """The value of an ``ssv:Parameter``; :class:`ValueError` saying what is wrong."""
-    for kind in ("Real", "Integer", "Boolean", "String"):
+    """The value of an ``ssv:Parameter`` (an Enumeration's item name, which the
+    scenario maps to its value); :class:`ValueError` saying what is wrong."""
+    for kind in ("Real", "Integer", "Boolean", "String", "Enumeration"):
         v = el.find(_q(SSV, kind))
         if v is not None:
             text = v.get("value")
@@ -181,13 +199,14 @@ def _parameter(el: ET.Element):
             if kind == "Boolean" and text not in ("true", "false", "1", "0"):
                 raise ValueError(f"parameter '{el.get('name')}': '{text}' is no Boolean")
             try:
-                value = {"Real": float, "Integer": int, "Boolean": lambda s: s in ("true", "1"), "String": str}[kind](text)
+                value = {"Real": float, "Integer": int, "Boolean": lambda s: s in ("true", "1"), "String": str,
+                         "Enumeration": str}[kind](text)
             except ValueError:
                 raise ValueError(f"parameter '{el.get('name')}': '{text[:40]}' is no {kind}") from None
             if kind == "Real" and not math.isfinite(value):
                 raise ValueError(f"parameter '{el.get('name')}': {text} is not a finite number")
             return value
-    raise ValueError(f"parameter '{el.get('name')}' has no Real, Integer, Boolean or String value")
+    raise ValueError(f"parameter '{el.get('name')}' has no Real, Integer, Boolean, String or Enumeration value")
 
 
 def document(path: Path, step: float | None = None) -> tuple[Path, dict]:
@@ -220,8 +239,11 @@ def document(path: Path, step: float | None = None) -> tuple[Path, dict]:
         ends = ("startElement", "startConnector", "endElement", "endConnector")
         if any(not c.get(a) for a in ends):
             raise ScenarioError(path, f"Connections/Connection[{i}]", f"a Connection needs {', '.join(ends)}")
-        doc["connections"].append([f"{c.get('startElement')}.{c.get('startConnector')}",
-                                   f"{c.get('endElement')}.{c.get('endConnector')}"])
+        link = [f"{c.get('startElement')}.{c.get('startConnector')}", f"{c.get('endElement')}.{c.get('endConnector')}"]
+        note = c.find(f"{_q(SSD, 'Annotations')}/{_q(SSC, 'Annotation')}[@type='{ANNOTATION}']/{_q(_TC, 'Connection')}")
+        if note is not None:
+            link.append(parse_json(path, f"Connections/Connection[{i}]/Annotations", note.text or ""))
+        doc["connections"].append(link)
     carried = root.find(f"{_q(SSD, 'Annotations')}/{_q(SSC, 'Annotation')}[@type='{ANNOTATION}']/{_q(_TC, 'Scenario')}")
     if carried is not None:
         where = f"Annotation[@type='{ANNOTATION}']"

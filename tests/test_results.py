@@ -70,8 +70,9 @@ def test_the_parquet_schema_carries_units_descriptions_and_provenance(three_form
     meta = {f.name: {k.decode(): v.decode() for k, v in f.metadata.items()} for f in schema}
     assert meta["ticks"]["unit"] == "ns" and meta["time"]["unit"] == "s"
     assert meta["master_plant.q[1]"] == {"unit": "rad", "description": meta["master_plant.q[1]"]["description"],
-                                         "causality": "output"}
-    assert meta["master_ctrl.tau[1]"] == {"unit": "N.m", "description": "control torque, joint 1", "causality": "output"}
+                                         "causality": "output", "type": "Real"}
+    assert meta["master_ctrl.tau[1]"] == {"unit": "N.m", "description": "control torque, joint 1", "causality": "output",
+                                          "type": "Real"}
     assert meta["channel_ms.delay"]["unit"] == "s" and meta["master_plant.q[1]"]["description"]
     run = json.loads(schema.metadata[b"run.json"])
     assert run["scenario"]["file"] == str(PAPER) and run["fmus"]

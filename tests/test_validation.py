@@ -72,6 +72,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 md = read_model_description(sys.argv[1])
 unzipped = extract(sys.argv[1], tempfile.mkdtemp())
+alive = []
 for name in ("first", "second"):
     fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier,
                     instanceName=name)
@@ -79,6 +80,10 @@ for name in ("first", "second"):
     fmu.setupExperiment(startTime=0.0)
     fmu.enterInitializationMode()
     fmu.exitInitializationMode()
+    alive.append(fmu)
+for fmu in alive:  # the whole life cycle: an instance left to the interpreter's exit is not one
+    fmu.terminate()
+    fmu.freeInstance()
 """
 
 

@@ -259,12 +259,31 @@ fmi2Status fmi2Reset(fmi2Component c)
     return fmi2OK;
 }
 
+/* Variable names by value reference, as in modelDescription.xml. */
+static const char *const NAMES[N_VR] = {
+    "m1", "m2", "l1", "l2", "g", "fv[1]", "fv[2]", "fc[1]", "fc[2]", "uncertainty",
+    "aM", "wM", "aC", "wC", "aG", "wG", "z_nom[1]", "z_nom[2]", "z_nom[3]", "z_nom[4]", "z_nom[5]",
+    "q0[1]", "q0[2]", "dq0[1]", "dq0[2]", "substeps", "tau[1]", "tau[2]", "F[1]", "F[2]",
+    "q[1]", "q[2]", "dq[1]", "dq[2]", "ddq[1]", "ddq[2]", "ddq_mode"};
+
+/* Logs why `call` refuses value reference vr; returns fmi2Error. */
+static fmi2Status refuse_access(Arm *a, const char *call, fmi2ValueReference vr)
+{
+    char msg[160];
+    if (vr >= N_VR) snprintf(msg, sizeof msg, "%s: no variable has value reference %u", call, (unsigned)vr);
+    else snprintf(msg, sizeof msg, "%s: %s (value reference %u) is not of that type, or not settable",
+                  call, NAMES[vr], (unsigned)vr);
+    say(a, fmi2Error, msg);
+    return fmi2Error;
+}
+
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[])
 {
     Arm *a = c;
     if (a->initializing) publish_initial(&a->s);
     for (size_t i = 0; i < n; i++) {
-        if (vr[i] >= N_VR || vr[i] == VR_UNCERTAINTY || vr[i] == VR_SUBSTEPS || vr[i] == VR_DDQ_MODE) return fmi2Error;
+        if (vr[i] >= N_VR || vr[i] == VR_UNCERTAINTY || vr[i] == VR_SUBSTEPS || vr[i] == VR_DDQ_MODE)
+            return refuse_access(a, "fmi2GetReal", vr[i]);
         v[i] = a->s.r[vr[i]];
     }
     return fmi2OK;
@@ -274,7 +293,8 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
 {
     Arm *a = c;
     for (size_t i = 0; i < n; i++) {
-        if (vr[i] >= VR_Q1 || vr[i] == VR_UNCERTAINTY || vr[i] == VR_SUBSTEPS) return fmi2Error;
+        if (vr[i] >= VR_Q1 || vr[i] == VR_UNCERTAINTY || vr[i] == VR_SUBSTEPS)
+            return refuse_access(a, "fmi2SetReal", vr[i]);
         a->s.r[vr[i]] = v[i];
     }
     return fmi2OK;
@@ -287,7 +307,7 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
         if (vr[i] == VR_UNCERTAINTY) v[i] = a->s.uncertainty;
         else if (vr[i] == VR_SUBSTEPS) v[i] = a->s.substeps;
         else if (vr[i] == VR_DDQ_MODE) v[i] = a->s.ddq_mode;
-        else return fmi2Error;
+        else return refuse_access(a, "fmi2GetInteger", vr[i]);
     }
     return fmi2OK;
 }
@@ -299,7 +319,7 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
         if (vr[i] == VR_UNCERTAINTY) a->s.uncertainty = v[i];
         else if (vr[i] == VR_SUBSTEPS) a->s.substeps = v[i];
         else if (vr[i] == VR_DDQ_MODE) a->s.ddq_mode = v[i];
-        else return fmi2Error;
+        else return refuse_access(a, "fmi2SetInteger", vr[i]);
     }
     return fmi2OK;
 }

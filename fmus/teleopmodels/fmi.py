@@ -78,6 +78,16 @@ def attribute_name(name: str) -> str:
     return name.replace("[", "_").replace("]", "").replace(".", "_")
 
 
+def _typed_accessor(kind: type, accessor):
+    """pythonfmu's ``accessor`` (``get_integer``, ``set_boolean``, ...) refusing first,
+    naming it, a variable that is not of ``kind`` (see :meth:`FmuFace._typed`)."""
+    def typed(self, vrs, *values):
+        self._typed(vrs, kind)
+        return accessor(self, vrs, *values)
+    typed.__name__ = accessor.__name__
+    return typed
+
+
 class FmuFace(Fmi2Slave):
     """Base class: variable declaration with units, fast scalar get/set."""
 
@@ -161,9 +171,21 @@ class FmuFace(Fmi2Slave):
     # call. A master asks for the same list of value references at every step, so
     # the attribute names are resolved once per list and read or written by C-level
     # attrgetter and dict update (the master calls these ~10^5 times per run).
+    # Every accessor refuses a variable of another type, naming it (pythonfmu reports
+    # the exception as fmi2Fatal); the Real ones check once per list, when it is cached.
+    def _typed(self, vrs, kind: type) -> None:
+        for vr in vrs:
+            var = self.vars.get(vr)
+            if var is None:
+                raise ValueError(f"no variable has value reference {vr}")
+            if not isinstance(var, kind):
+                raise TypeError(f"{var.name} (value reference {vr}) is {type(var).__name__}, not {kind.__name__}: "
+                                f"use fmi2Get/Set{type(var).__name__}")
+
     def _names(self, key: tuple) -> tuple:
         names = self._name_cache.get(key)
         if names is None:
+            self._typed(key, Real)
             names = tuple(attribute_name(self.vars[vr].name) for vr in key)
             self._name_cache[key] = names
             self._getter_cache[key] = attrgetter(*names) if names else None
@@ -183,6 +205,13 @@ class FmuFace(Fmi2Slave):
 
     def set_real(self, vrs, values):
         self.__dict__.update(zip(self._names(tuple(vrs)), values))
+
+    get_integer = _typed_accessor(Integer, Fmi2Slave.get_integer)
+    set_integer = _typed_accessor(Integer, Fmi2Slave.set_integer)
+    get_boolean = _typed_accessor(Boolean, Fmi2Slave.get_boolean)
+    set_boolean = _typed_accessor(Boolean, Fmi2Slave.set_boolean)
+    get_string = _typed_accessor(String, Fmi2Slave.get_string)
+    set_string = _typed_accessor(String, Fmi2Slave.set_string)
 
     # FMU state: a deep copy of every instance attribute but pythonfmu's bookkeeping
     # and the functions bound to this instance (fast accessors, which stay valid).

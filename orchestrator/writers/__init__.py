@@ -38,12 +38,15 @@ import numpy as np
 @dataclass(frozen=True)
 class Column:
     """One recorded FMU output: ``instance.variable``, its unit ("" if none), its
-    description and its causality, from the FMU's model description."""
+    description, its causality and its FMI type (Real, Integer, Enumeration or
+    Boolean: the values of the last three are whole numbers, Booleans 0 or 1), from
+    the FMU's model description."""
 
     name: str
     unit: str
     description: str
     causality: str
+    type: str = "Real"
 
 
 class Writer(Protocol):

@@ -1,8 +1,9 @@
 """``csv``: ``timeseries.csv``, streamed as the run goes.
 
 A header ``time,<instance.variable>,...`` and one line per recorded point: the time
-in seconds and every value, each number in Python's shortest round-trip form
-(``repr``), so the text reads back to the same doubles. Each block of lines is
+in seconds and every value, each Real in Python's shortest round-trip form
+(``repr``), so the text reads back to the same doubles, each Integer, Enumeration and
+Boolean as a whole number (Booleans 0 or 1). Each block of lines is
 appended whole as the recorder writes it: a run that is killed leaves every row up to
 its last block, and a full disk cuts the file back to the last whole block.
 """
@@ -22,18 +23,24 @@ from . import Column
 class CsvWriter:
     format = "csv"
     file_name = "timeseries.csv"
-    summary = "time (s) and every recorded output, shortest round-trip text; streamed, so a killed run keeps its rows"
+    summary = ("time (s) and every recorded output, Reals as shortest round-trip text, Integers, Enumerations and "
+               "Booleans as whole numbers; streamed, so a killed run keeps its rows")
 
     def __init__(self, folder: Path) -> None:
         self.path = folder / self.file_name
         self._file = None
+        self._whole: list[int] = []  # the columns (time first) written as whole numbers
 
     def open(self, columns: Sequence[Column], metadata: Mapping[str, str]) -> None:
+        self._whole = [j + 1 for j, c in enumerate(columns) if c.type != "Real"]
         self._file = GrowingFile(self.path)
         self._file.append((",".join(["time"] + [c.name for c in columns]) + "\n").encode())
 
     def write(self, ticks: np.ndarray, values: np.ndarray) -> None:
         rows = np.column_stack([to_seconds(ticks), values]).tolist()
+        for row in rows if self._whole else ():
+            for j in self._whole:
+                row[j] = int(row[j])
         self._file.append("".join(",".join(map(repr, row)) + "\n" for row in rows).encode())
 
     def flush(self) -> None:

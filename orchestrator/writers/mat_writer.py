@@ -43,11 +43,16 @@ def matlab_name(name: str, taken: set[str]) -> str:
     return candidate
 
 
+#: How each FMI type is stored (MATLAB's int32 and logical for the whole-number ones).
+_MAT_TYPES = {"Real": np.float64, "Integer": np.int32, "Enumeration": np.int32, "Boolean": np.bool_}
+
+
 class MatWriter:
     format = "mat"
     file_name = "timeseries.mat"
-    summary = ("`time`, `ticks`, and structs `signals`, `units`, `names` with a MATLAB-valid field per output, "
-               "`run` (run.json); written at the end of the run")
+    summary = ("`time`, `ticks`, and structs `signals` (Real as double, Integer and Enumeration as int32, Boolean "
+               "as logical), `units`, `names` with a MATLAB-valid field per output, `run` (run.json); written at the "
+               "end of the run")
 
     def __init__(self, folder: Path) -> None:
         self.path = folder / self.file_name
@@ -73,7 +78,8 @@ class MatWriter:
         fields = [matlab_name(c.name, taken) for c in self._columns]
         content = {
             "time": time.reshape(-1, 1), "ticks": ticks.reshape(-1, 1),
-            "signals": {f: data[:, j].reshape(-1, 1) for j, f in enumerate(fields)},
+            "signals": {f: data[:, j].reshape(-1, 1).astype(_MAT_TYPES[c.type])
+                        for j, (f, c) in enumerate(zip(fields, self._columns))},
             "units": {f: c.unit for f, c in zip(fields, self._columns)},
             "names": {f: c.name for f, c in zip(fields, self._columns)},
             "run": self._run,

@@ -29,8 +29,9 @@ from . import Column
 class ParquetWriter:
     format = "parquet"
     file_name = "timeseries.parquet"
-    summary = ("`ticks` (int64 ns) and `time` (s), then every output as float64 with its unit, description and "
-               "causality in the field metadata, run.json in the file metadata")
+    summary = ("`ticks` (int64 ns) and `time` (s), then every output (Real as float64, Integer and Enumeration as "
+               "int32, Boolean as bool) with its unit, description and causality in the field metadata, run.json in "
+               "the file metadata")
 
     def __init__(self, folder: Path) -> None:
         self.path = folder / self.file_name
@@ -43,8 +44,10 @@ class ParquetWriter:
 
         fields = [pa.field("ticks", pa.int64(), nullable=False, metadata={"unit": "ns", "description": "simulation time in 1 ns ticks"}),
                   pa.field("time", pa.float64(), nullable=False, metadata={"unit": "s", "description": "simulation time"})]
-        fields += [pa.field(c.name, pa.float64(), nullable=False,
-                            metadata={"unit": c.unit, "description": c.description, "causality": c.causality})
+        types = {"Real": pa.float64(), "Integer": pa.int32(), "Enumeration": pa.int32(), "Boolean": pa.bool_()}
+        fields += [pa.field(c.name, types[c.type], nullable=False,
+                            metadata={"unit": c.unit, "description": c.description, "causality": c.causality,
+                                      "type": c.type})
                    for c in columns]
         self._schema = pa.schema(fields, metadata=dict(metadata))
         if self.parts.is_symlink() or self.parts.is_file():
@@ -57,7 +60,8 @@ class ParquetWriter:
         import pyarrow.parquet as pq
 
         arrays = [pa.array(ticks, pa.int64()), pa.array(to_seconds(ticks), pa.float64())]
-        arrays += [pa.array(values[:, j], pa.float64()) for j in range(values.shape[1])]
+        types = self._schema.types[2:]
+        arrays += [pa.array(values[:, j].astype(types[j].to_pandas_dtype()), types[j]) for j in range(values.shape[1])]
         part = self.parts / f"part-{self._count:06d}.parquet"
         with replacing(part) as tmp:
             pq.write_table(pa.Table.from_arrays(arrays, schema=self._schema), tmp)
