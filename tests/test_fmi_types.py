@@ -23,15 +23,26 @@ def _instance(fmu):
     return md, slave
 
 
+#: The FMI types other than Real and String each FMU has (checked against the built FMUs below).
+TYPED = {"TwoLinkArm": ["Integer"], "DelayChannel": ["Integer"], "NtsmController": ["Integer"],
+         "Ntsm1Controller": ["Integer"], "Ntsm2Controller": ["Integer"], "PdDampingController": [],
+         "PdPlusDampingController": [], "Operator": [], "Environment": ["Boolean"], "Recorder": [],
+         "TwoLinkArmC": ["Integer"]}
+
+
 def _wrong_calls():
     for model in build.MODELS:
-        md = read_model_description(str(build.fmu_path(model))) if build.fmu_path(model).is_file() else None
-        kinds = {v.type for v in md.modelVariables} if md else {"Real", "Integer"}
-        for kind in sorted(kinds & {"Integer", "Boolean"}):
+        for kind in TYPED[model]:
             for call in ("get", "set"):
                 yield model, kind, "Real", call  # a Real accessor on a typed variable
         for call in ("get", "set"):
             yield model, "Real", "Integer", call  # an Integer accessor on a Real
+
+
+def test_the_list_of_typed_variables_is_each_fmus(fmus):
+    for model in build.MODELS:
+        md = read_model_description(str(fmus[model]))
+        assert sorted({v.type for v in md.modelVariables} & {"Integer", "Boolean", "Enumeration"}) == TYPED[model]
 
 
 @pytest.mark.parametrize("model, kind, accessor, call", list(_wrong_calls()),
