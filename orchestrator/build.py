@@ -1,8 +1,8 @@
 """Which FMUs the project builds, and building them when missing or stale.
 
 The sources are ``fmus/fmu_*.py`` plus the ``teleopmodels`` package they bundle,
-and one model in C (``fmus/c/``: source and modelDescription.xml, compiled here
-against the FMI 2.0 headers that fmpy ships); the FMUs go to the git-ignored
+and the models in C (``fmus/c/``: ``name.c`` and its ``name.xml`` model description,
+sharing ``fmu_common.h``, compiled here against the FMI 2.0 headers that fmpy ships); the FMUs go to the git-ignored
 ``build/fmus/``. An FMU is stale when the SHA-256 of
 its sources (script, models package, packaging code, pythonfmu version) differs
 from the one recorded beside it at its last build. Each build runs in a fresh
@@ -17,6 +17,7 @@ from importlib.metadata import version
 from pathlib import Path
 
 from .files import write_atomically
+from .packaging import description_of
 
 PROJECT = Path(__file__).resolve().parent.parent
 SOURCES = PROJECT / "fmus"
@@ -35,6 +36,8 @@ MODELS = {
     "Environment": "fmu_environment.py",
     "Recorder": "fmu_recorder.py",
     "TwoLinkArmC": "c/two_link_arm.c",
+    "OperatorC": "c/operator.c",
+    "EnvironmentC": "c/environment.c",
 }
 
 
@@ -52,7 +55,7 @@ def source_hash(model: str) -> str:
     source = SOURCES / MODELS[model]
     files = [source, Path(__file__).with_name("packaging.py")]
     if is_c_model(model):
-        files.append(source.with_name("modelDescription.xml"))
+        files += [description_of(source), *sorted(source.parent.glob("*.h"))]
         tools = ("fmpy",)  # the FMI headers
     else:
         files += sorted(f for f in (SOURCES / "teleopmodels").rglob("*")

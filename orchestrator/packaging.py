@@ -241,33 +241,43 @@ def package(script: Path, fmu_path: Path) -> None:
                 dst.writestr(name, entries[name])
 
 
+def description_of(source: Path) -> Path:
+    """The modelDescription.xml of the C model ``source``: ``name.c`` -> ``name.xml``."""
+    return source.with_suffix(".xml")
+
+
 class CompileError(RuntimeError):
     """The C compiler failed; the message holds its output."""
 
 
 def package_c(source: Path, fmu_path: Path) -> None:
-    """Compile the C model ``source`` (its modelDescription.xml beside it) into
-    ``fmu_path`` (written atomically), with the FMI 2.0 headers shipped by fmpy. The
-    FMU holds the binary for this platform and the source under ``sources/``."""
+    """Compile the C model ``source`` (its model description beside it, the same name
+    ending ``.xml``; the headers it includes from its folder) into ``fmu_path`` (written
+    atomically), with the FMI 2.0 headers shipped by fmpy. The FMU holds the binary for
+    this platform and the sources under ``sources/``. Floating-point contraction is
+    off: a fused multiply-add (the default on some machines) would round differently
+    from the Python twin's ``a * b + c``."""
     import fmpy
 
     headers = Path(fmpy.__file__).parent / "c-code"
-    xml = source.with_name("modelDescription.xml")
+    xml = description_of(source)
+    local = sorted(source.parent.glob("*.h"))
     identifier = ET.parse(xml).getroot().find("CoSimulation").get("modelIdentifier")
     compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
     if compiler is None:
         raise CompileError("no C compiler found (install gcc, or set CC)")
     with tempfile.TemporaryDirectory(prefix="teleop_cbuild_") as tmp:
         binary = Path(tmp) / f"{identifier}{fmpy.sharedLibraryExtension}"
-        cmd = [compiler, "-std=c99", "-O2", "-fPIC", "-shared", "-Wall", "-Wextra", f"-I{headers}",
-               str(source), "-o", str(binary), "-lm"]
+        cmd = [compiler, "-std=c99", "-O2", "-ffp-contract=off", "-fPIC", "-shared", "-Wall", "-Wextra",
+               f"-I{headers}", f"-I{source.parent}", str(source), "-o", str(binary), "-lm"]
         proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode != 0:
             raise CompileError(f"{' '.join(cmd)}\n{proc.stdout}{proc.stderr}")
         with replacing(fmu_path) as partial, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
             z.write(xml, "modelDescription.xml")
             z.write(binary, f"binaries/{fmpy.platform}/{binary.name}")
-            z.write(source, f"sources/{source.name}")
+            for part in [source, *local]:
+                z.write(part, f"sources/{part.name}")
 
 
 if __name__ == "__main__":

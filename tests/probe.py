@@ -87,7 +87,7 @@ def build_probe(folder: Path, identifier: str = "TypesProbe", **flags) -> Path:
     src = folder / f"src_{identifier}"
     src.mkdir(parents=True, exist_ok=True)
     shutil.copy(SOURCE, src / f"{identifier}.c")
-    (src / "modelDescription.xml").write_text(model_description(identifier, **flags))
+    (src / f"{identifier}.xml").write_text(model_description(identifier, **flags))
     out = folder / f"{identifier}.fmu"
     package_c(src / f"{identifier}.c", out)
     return out

@@ -27,7 +27,7 @@ def _instance(fmu):
 TYPED = {"TwoLinkArm": ["Integer"], "DelayChannel": ["Integer"], "NtsmController": ["Integer"],
          "Ntsm1Controller": ["Integer"], "Ntsm2Controller": ["Integer"], "PdDampingController": [],
          "PdPlusDampingController": [], "Operator": [], "Environment": ["Boolean"], "Recorder": [],
-         "TwoLinkArmC": ["Integer"]}
+         "TwoLinkArmC": ["Integer"], "OperatorC": [], "EnvironmentC": ["Boolean"]}
 
 
 def _wrong_calls():

@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 from fmpy import read_model_description, simulate_fmu
 
-from conftest import SCENARIOS
+from conftest import SCENARIOS, Single
 from orchestrator import container, ssp
 from orchestrator.run import load_system, simulate
 from orchestrator.scenario import ScenarioError, expand
@@ -187,24 +187,37 @@ def test_fmucontainer_packs_the_system_into_one_fmu_with_the_same_result(probed,
     _assert_same(diff, peak)
 
 
-def test_the_c_arm_swaps_in_by_changing_one_line(fmus, tmp_path):
-    python_arm, c_arm = (read_model_description(str(fmus[m])) for m in ("TwoLinkArm", "TwoLinkArmC"))
-    assert c_arm.coSimulation.needsExecutionTool is False
+#: Each C twin, the pythonfmu FMU it swaps in for, and the paper's instances of it.
+TWINS = {"TwoLinkArmC": ("TwoLinkArm", ("master_plant", "slave_plant")), "OperatorC": ("Operator", ("operator",)),
+         "EnvironmentC": ("Environment", ("environment",))}
 
-    def interface(md):
-        return {v.name: (v.type, v.causality, v.variability, v.unit, None if v.start is None else float(v.start))
-                for v in md.modelVariables}
-    assert interface(c_arm) == interface(python_arm)
-    doc = copy.deepcopy(PAPER)
-    for arm in ("master_plant", "slave_plant"):
-        doc["instances"][arm]["fmu"] = "TwoLinkArmC"
-    swapped = tmp_path / "paper_c.json"
+
+@pytest.mark.parametrize("twin", sorted(TWINS))
+def test_each_c_twin_swaps_in_by_changing_one_line_and_gives_the_same_bits(fmus, tmp_path, twin):
+    original, instances = TWINS[twin]
+    python_md, c_md = (read_model_description(str(fmus[m])) for m in (original, twin))
+    assert c_md.coSimulation.needsExecutionTool is False
+
+    def start(v):
+        return None if v.start is None else str(v.start).lower() if v.type == "Boolean" else float(v.start)
+
+    def interface(md):  # value references may differ: a host connects by name
+        return {v.name: (v.type, v.causality, v.variability, v.unit, start(v)) for v in md.modelVariables}
+    assert interface(c_md) == interface(python_md)
+    original_doc = copy.deepcopy(PAPER)
+    if twin == "EnvironmentC":  # a wall the slave presses into, so that the force is not zero
+        original_doc["instances"]["environment"]["parameters"] = {"wall": True, "n[1]": 1.0, "n[2]": 0.0, "c": 1.6}
+    doc = copy.deepcopy(original_doc)
+    for name in instances:
+        doc["instances"][name]["fmu"] = twin
+    swapped, base = tmp_path / "swapped.json", tmp_path / "base.json"
     swapped.write_text(json.dumps(doc))
-    runs = [simulate(load_system(f, stop=SPAN))[1] for f in (SCENARIOS / "paper_1ms.json", swapped)]
+    base.write_text(json.dumps(original_doc))
+    runs = [simulate(load_system(f, stop=SPAN))[1] for f in (base, swapped)]
     (_, a), (_, b) = (r.table() for r in runs)
-    cols = [c for c in runs[0].columns if "next_event_time" not in c]
-    diff = max(float(np.abs(a[:, runs[0].columns.index(c)] - b[:, runs[1].columns.index(c)]).max()) for c in cols)
-    assert diff < TOLERANCE, diff
+    assert runs[0].columns == runs[1].columns and np.array_equal(a, b)  # bit for bit, inf included
+    if twin == "EnvironmentC":
+        assert np.abs(a[:, runs[0].columns.index("environment.F[1]")]).max() > 1.0  # the wall did push
 
 
 def test_the_export_commands_write_what_run_reads(tmp_path, fmus, monkeypatch):
@@ -218,3 +231,27 @@ def test_the_export_commands_write_what_run_reads(tmp_path, fmus, monkeypatch):
     assert main(["make-trace", "trace.csv"]) == 0
     assert (tmp_path / "trace.csv").read_bytes() == (TRACES / "wan_30s.csv").read_bytes()
     assert main(["run", "missing.ssp"]) == 2  # a scenario error: the file is named
+
+
+def test_the_c_environment_pushes_like_the_python_one_at_any_normal(fmus):
+    """Single FMUs, an oblique wall, joint states all around it: the same bits."""
+    import random
+    rng = random.Random(7)
+    for normal in ((0.6, 0.8), (-0.3, 1.7), (1.0, -2.5)):
+        params = {"wall": True, "n[1]": normal[0], "n[2]": normal[1], "c": 0.2, "k": 1234.5, "b": 6.7}
+        python, c = Single(fmus["Environment"], params), Single(fmus["EnvironmentC"], params)
+        for single in (python, c):
+            single.start()
+        pushed = 0
+        for k in range(1, 301):
+            state = {"q[1]": rng.uniform(-3, 3), "q[2]": rng.uniform(-3, 3), "dq[1]": rng.uniform(-2, 2),
+                     "dq[2]": rng.uniform(-2, 2)}
+            for single in (python, c):
+                single.set_many(state)
+                single.step_to(k * 1e-3)
+            a, b = python.get("F[1]", "F[2]"), c.get("F[1]", "F[2]")
+            assert a == b, (normal, state)
+            pushed += a != [0.0, 0.0]
+        assert pushed > 30  # the wall was met, not only free space
+        for single in (python, c):
+            single.close()

@@ -2,7 +2,7 @@
  * TwoLinkArmC: the planar 2-link arm of teleopmodels/arm.py, written in C against
  * the FMI 2.0 Co-Simulation headers, as a model "exported by another tool" that
  * swaps in for the pythonfmu TwoLinkArm (same variable names, units and meaning,
- * see modelDescription.xml beside this file).
+ * see two_link_arm.xml beside this file).
  *
  *   M(q) q'' + C(q, q') q' + G(q) + fv q' + fc sign(q') = tau + J(q)^T F
  *
@@ -15,13 +15,10 @@
  * first step). Inputs set before doStep(t, h) are held over it.
  */
 #include <math.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
 
-#include "fmi2Functions.h"
+#include "fmu_common.h"
 
-/* Value references: the order of modelDescription.xml. */
+/* Value references: the order of two_link_arm.xml. */
 enum {
     VR_M1, VR_M2, VR_L1, VR_L2, VR_G, VR_FV1, VR_FV2, VR_FC1, VR_FC2,
     VR_UNCERTAINTY, /* Integer */
@@ -42,26 +39,9 @@ typedef struct {
 
 typedef struct {
     State s;
-    fmi2CallbackFunctions cb;
-    char name[128];
-    int logging;
+    Host host;
     int initializing; /* outputs follow the initial-state parameters until the first step */
 } Arm;
-
-/* Logs msg. It goes as the format itself, '%' doubled and no arguments: a host that
-   takes the callback through a foreign-function interface (fmpy's ctypes) cannot read
-   variadic arguments and shows the format as the message. */
-static void say(Arm *a, fmi2Status status, const char *msg)
-{
-    char text[320];
-    size_t n = 0;
-    for (; *msg && n + 2 < sizeof text; msg++) {
-        if (*msg == '%') text[n++] = '%';
-        text[n++] = *msg;
-    }
-    text[n] = '\0';
-    if (a->cb.logger) a->cb.logger(a->cb.componentEnvironment, a->name, status, "logError", text);
-}
 
 static double sgn(double x) { return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : 0.0); }
 
@@ -168,32 +148,16 @@ static void publish_initial(State *s)
     s->r[VR_DDQ1] = s->r[VR_DDQ2] = 0.0;
 }
 
-const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
-const char *fmi2GetVersion(void) { return fmi2Version; }
+FMU_COMMON_FUNCTIONS
+FMU_STATE_FUNCTIONS(Arm, State, s)
 
-fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String resources,
-                              const fmi2CallbackFunctions *cb, fmi2Boolean visible, fmi2Boolean logging)
+static void on_instantiate(Arm *a)
 {
-    (void)guid; (void)resources; (void)visible;
-    if (type != fmi2CoSimulation) return NULL;
-    Arm *a = calloc(1, sizeof *a);
-    if (!a) return NULL;
-    if (cb) a->cb = *cb;
-    snprintf(a->name, sizeof a->name, "%s", name ? name : "TwoLinkArmC");
-    a->logging = logging;
     defaults(&a->s);
     publish_initial(&a->s);
-    return a;
 }
 
-void fmi2FreeInstance(fmi2Component c) { free(c); }
-
-fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cats[])
-{
-    (void)n; (void)cats;
-    ((Arm *)c)->logging = on;
-    return fmi2OK;
-}
+FMU_INSTANCE_FUNCTIONS(Arm, "TwoLinkArmC", on_instantiate)
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDef, fmi2Real tol, fmi2Real start,
                                fmi2Boolean stopDef, fmi2Real stop)
@@ -208,15 +172,6 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c)
     return fmi2OK;
 }
 
-/* Logs that a parameter is out of range, in the Python arm's words; returns 0. */
-static int refuse(Arm *a, const char *name, const char *what, double value)
-{
-    char msg[160];
-    snprintf(msg, sizeof msg, "parameter %s must be %s, got %.17g", name, what, value);
-    say(a, fmi2Error, msg);
-    return 0;
-}
-
 /* The parameter checks of the Python arm (fmu_two_link_arm.py), same names and
    conditions; written as !(x > 0) so that NaN is refused too. */
 static int parameters_in_range(Arm *a)
@@ -228,10 +183,10 @@ static int parameters_in_range(Arm *a)
     const double *r = a->s.r;
     size_t i;
     for (i = 0; i < sizeof positive / sizeof positive[0]; i++)
-        if (!(r[positive[i].vr] > 0.0)) return refuse(a, positive[i].name, "positive", r[positive[i].vr]);
+        if (!(r[positive[i].vr] > 0.0)) return refuse(&a->host, positive[i].name, "positive", r[positive[i].vr]);
     for (i = 0; i < sizeof at_least_zero / sizeof at_least_zero[0]; i++)
-        if (!(r[at_least_zero[i].vr] >= 0.0)) return refuse(a, at_least_zero[i].name, "0 or more", r[at_least_zero[i].vr]);
-    if (a->s.substeps < 1) return refuse(a, "substeps", "1 or more", a->s.substeps);
+        if (!(r[at_least_zero[i].vr] >= 0.0)) return refuse(&a->host, at_least_zero[i].name, "0 or more", r[at_least_zero[i].vr]);
+    if (a->s.substeps < 1) return refuse(&a->host, "substeps", "1 or more", a->s.substeps);
     return 1;
 }
 
@@ -240,7 +195,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c)
     Arm *a = c;
     if (!parameters_in_range(a)) return fmi2Error;
     if (a->s.ddq_mode != 0 && a->s.ddq_mode != 1) {
-        say(a, fmi2Error, "ddq_mode must be one of 0 end of step; 1 step average");
+        say(&a->host, fmi2Error, "ddq_mode must be one of 0 end of step; 1 step average");
         return fmi2Error;
     }
     publish_initial(&a->s);
@@ -259,23 +214,12 @@ fmi2Status fmi2Reset(fmi2Component c)
     return fmi2OK;
 }
 
-/* Variable names by value reference, as in modelDescription.xml. */
+/* Variable names by value reference, as in two_link_arm.xml. */
 static const char *const NAMES[N_VR] = {
     "m1", "m2", "l1", "l2", "g", "fv[1]", "fv[2]", "fc[1]", "fc[2]", "uncertainty",
     "aM", "wM", "aC", "wC", "aG", "wG", "z_nom[1]", "z_nom[2]", "z_nom[3]", "z_nom[4]", "z_nom[5]",
     "q0[1]", "q0[2]", "dq0[1]", "dq0[2]", "substeps", "tau[1]", "tau[2]", "F[1]", "F[2]",
     "q[1]", "q[2]", "dq[1]", "dq[2]", "ddq[1]", "ddq[2]", "ddq_mode"};
-
-/* Logs why `call` refuses value reference vr; returns fmi2Error. */
-static fmi2Status refuse_access(Arm *a, const char *call, fmi2ValueReference vr)
-{
-    char msg[160];
-    if (vr >= N_VR) snprintf(msg, sizeof msg, "%s: no variable has value reference %u", call, (unsigned)vr);
-    else snprintf(msg, sizeof msg, "%s: %s (value reference %u) is not of that type, or not settable",
-                  call, NAMES[vr], (unsigned)vr);
-    say(a, fmi2Error, msg);
-    return fmi2Error;
-}
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[])
 {
@@ -283,7 +227,7 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
     if (a->initializing) publish_initial(&a->s);
     for (size_t i = 0; i < n; i++) {
         if (vr[i] >= N_VR || vr[i] == VR_UNCERTAINTY || vr[i] == VR_SUBSTEPS || vr[i] == VR_DDQ_MODE)
-            return refuse_access(a, "fmi2GetReal", vr[i]);
+            return refuse_access(&a->host, "fmi2GetReal", vr[i], NAMES, N_VR);
         v[i] = a->s.r[vr[i]];
     }
     return fmi2OK;
@@ -294,7 +238,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
     Arm *a = c;
     for (size_t i = 0; i < n; i++) {
         if (vr[i] >= VR_Q1 || vr[i] == VR_UNCERTAINTY || vr[i] == VR_SUBSTEPS)
-            return refuse_access(a, "fmi2SetReal", vr[i]);
+            return refuse_access(&a->host, "fmi2SetReal", vr[i], NAMES, N_VR);
         a->s.r[vr[i]] = v[i];
     }
     return fmi2OK;
@@ -307,7 +251,7 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
         if (vr[i] == VR_UNCERTAINTY) v[i] = a->s.uncertainty;
         else if (vr[i] == VR_SUBSTEPS) v[i] = a->s.substeps;
         else if (vr[i] == VR_DDQ_MODE) v[i] = a->s.ddq_mode;
-        else return refuse_access(a, "fmi2GetInteger", vr[i]);
+        else return refuse_access(&a->host, "fmi2GetInteger", vr[i], NAMES, N_VR);
     }
     return fmi2OK;
 }
@@ -319,7 +263,7 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
         if (vr[i] == VR_UNCERTAINTY) a->s.uncertainty = v[i];
         else if (vr[i] == VR_SUBSTEPS) a->s.substeps = v[i];
         else if (vr[i] == VR_DDQ_MODE) a->s.ddq_mode = v[i];
-        else return refuse_access(a, "fmi2SetInteger", vr[i]);
+        else return refuse_access(&a->host, "fmi2SetInteger", vr[i], NAMES, N_VR);
     }
     return fmi2OK;
 }
@@ -336,18 +280,6 @@ fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
     return n ? fmi2Error : fmi2OK;
 }
 
-fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[])
-{
-    (void)c; (void)vr; (void)v;
-    return n ? fmi2Error : fmi2OK;
-}
-
-fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[])
-{
-    (void)c; (void)vr; (void)v;
-    return n ? fmi2Error : fmi2OK;
-}
-
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior)
 {
     Arm *a = c;
@@ -355,88 +287,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
     if (!rk4(&a->s, t, h)) {
         char msg[160];
         snprintf(msg, sizeof msg, "state not finite after t = %.9g s", t + h);
-        say(a, fmi2Error, msg);
+        say(&a->host, fmi2Error, msg);
         return fmi2Error;
     }
     return fmi2OK;
 }
-
-fmi2Status fmi2CancelStep(fmi2Component c) { (void)c; return fmi2Error; }
-
-/* FMU state: the whole model state is the State struct. */
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *st)
-{
-    State *copy = *st ? (State *)*st : malloc(sizeof(State));
-    if (!copy) return fmi2Error;
-    *copy = ((Arm *)c)->s;
-    *st = copy;
-    return fmi2OK;
-}
-
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate st)
-{
-    if (!st) return fmi2Error;
-    ((Arm *)c)->s = *(State *)st;
-    return fmi2OK;
-}
-
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *st)
-{
-    (void)c;
-    free(*st);
-    *st = NULL;
-    return fmi2OK;
-}
-
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate st, size_t *size)
-{
-    (void)c; (void)st;
-    *size = sizeof(State);
-    return fmi2OK;
-}
-
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate st, fmi2Byte bytes[], size_t size)
-{
-    (void)c;
-    if (size < sizeof(State)) return fmi2Error;
-    memcpy(bytes, st, sizeof(State));
-    return fmi2OK;
-}
-
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *st)
-{
-    (void)c;
-    if (size != sizeof(State)) return fmi2Error;
-    State *copy = malloc(sizeof(State));
-    if (!copy) return fmi2Error;
-    memcpy(copy, bytes, sizeof(State));
-    *st = copy;
-    return fmi2OK;
-}
-
-fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
-                                        const fmi2ValueReference z[], size_t nz, const fmi2Real dv[], fmi2Real dz[])
-{
-    (void)c; (void)u; (void)nu; (void)z; (void)nz; (void)dv; (void)dz;
-    return fmi2Error;
-}
-
-fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
-                                       const fmi2Integer order[], const fmi2Real v[])
-{
-    (void)c; (void)vr; (void)n; (void)order; (void)v;
-    return fmi2Error;
-}
-
-fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
-                                        const fmi2Integer order[], fmi2Real v[])
-{
-    (void)c; (void)vr; (void)n; (void)order; (void)v;
-    return fmi2Error;
-}
-
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind k, fmi2Status *v) { (void)c; (void)k; (void)v; return fmi2Discard; }
-fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind k, fmi2Real *v) { (void)c; (void)k; (void)v; return fmi2Discard; }
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind k, fmi2Integer *v) { (void)c; (void)k; (void)v; return fmi2Discard; }
-fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind k, fmi2Boolean *v) { (void)c; (void)k; (void)v; return fmi2Discard; }
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind k, fmi2String *v) { (void)c; (void)k; (void)v; return fmi2Discard; }

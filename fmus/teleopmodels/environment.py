@@ -8,7 +8,7 @@ penetration ``p = n . x - c`` (m), clamped so that the wall pushes and never pul
 from __future__ import annotations
 
 from dataclasses import dataclass
-from math import hypot
+from math import sqrt
 
 from .arm import Vec2, jacobian, tip_position
 
@@ -28,7 +28,8 @@ def wall_force(w: Wall, l1: float, l2: float, q: Vec2, dq: Vec2) -> Vec2:
     """Force on the tip (N) for the joint state ``(q, q')``; zero in free space."""
     if not w.enabled:
         return 0.0, 0.0
-    nn = hypot(w.n[0], w.n[1])
+    # not math.hypot: CPython's own algorithm, which the C twin's libm does not match to the bit
+    nn = sqrt(w.n[0] * w.n[0] + w.n[1] * w.n[1])
     n1, n2 = w.n[0] / nn, w.n[1] / nn
     x, y = tip_position(l1, l2, q[0], q[1])
     pen = n1 * x + n2 * y - w.c

@@ -206,12 +206,30 @@ class FmuFace(Fmi2Slave):
     def set_real(self, vrs, values):
         self.__dict__.update(zip(self._names(tuple(vrs)), values))
 
-    get_integer = _typed_accessor(Integer, Fmi2Slave.get_integer)
-    set_integer = _typed_accessor(Integer, Fmi2Slave.set_integer)
-    get_boolean = _typed_accessor(Boolean, Fmi2Slave.get_boolean)
-    set_boolean = _typed_accessor(Boolean, Fmi2Slave.set_boolean)
-    get_string = _typed_accessor(String, Fmi2Slave.get_string)
-    set_string = _typed_accessor(String, Fmi2Slave.set_string)
+    def get_integer(self, vrs):
+        self._typed(vrs, Integer)
+        return super().get_integer(vrs)
+
+    def set_integer(self, vrs, values):
+        self._typed(vrs, Integer)
+        super().set_integer(vrs, values)
+
+    def get_boolean(self, vrs):
+        self._typed(vrs, Boolean)
+        return super().get_boolean(vrs)
+
+    def set_boolean(self, vrs, values):
+        self._typed(vrs, Boolean)
+        super().set_boolean(vrs, values)
+
+    def get_string(self, vrs):
+        self._typed(vrs, String)
+        return super().get_string(vrs)
+
+    def set_string(self, vrs, values):
+        self._typed(vrs, String)
+        super().set_string(vrs, values)
+
 
     # FMU state: a deep copy of every instance attribute but pythonfmu's bookkeeping
     # and the functions bound to this instance (fast accessors, which stay valid).

@@ -1,0 +1,169 @@
+/*
+ * What every C FMU of the project shares: logging through the host's callback, the
+ * FMI functions a model without them answers the same way, and FMU state as a copy
+ * of the model's state struct. A model file defines its instance struct with a
+ * `Host host` member and a state struct, then expands the macros below once.
+ */
+#ifndef TELEOP_FMU_COMMON_H
+#define TELEOP_FMU_COMMON_H
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+
+/* What an instance keeps of its host. */
+typedef struct {
+    fmi2CallbackFunctions cb;
+    char name[128];
+    int logging;
+} Host;
+
+static void host_init(Host *h, fmi2String name, const fmi2CallbackFunctions *cb, fmi2Boolean logging,
+                      const char *fallback)
+{
+    if (cb) h->cb = *cb;
+    snprintf(h->name, sizeof h->name, "%s", name ? name : fallback);
+    h->logging = logging;
+}
+
+/* Logs msg. It goes as the format itself, '%' doubled and no arguments: a host that
+   takes the callback through a foreign-function interface (fmpy's ctypes) cannot read
+   variadic arguments and shows the format as the message. */
+static void say(const Host *h, fmi2Status status, const char *msg)
+{
+    char text[320];
+    size_t n = 0;
+    for (; *msg && n + 2 < sizeof text; msg++) {
+        if (*msg == '%') text[n++] = '%';
+        text[n++] = *msg;
+    }
+    text[n] = '\0';
+    if (h->cb.logger) h->cb.logger(h->cb.componentEnvironment, h->name, status, "logError", text);
+}
+
+/* Logs that a parameter is out of range, in the Python FMUs' words; returns 0. */
+static int refuse(const Host *h, const char *name, const char *what, double value)
+{
+    char msg[160];
+    snprintf(msg, sizeof msg, "parameter %s must be %s, got %.17g", name, what, value);
+    say(h, fmi2Error, msg);
+    return 0;
+}
+
+/* Logs why `call` refuses value reference vr (names: by value reference, n of them);
+   returns fmi2Error. */
+static fmi2Status refuse_access(const Host *h, const char *call, fmi2ValueReference vr,
+                                const char *const names[], size_t n)
+{
+    char msg[200];
+    if (vr >= n) snprintf(msg, sizeof msg, "%s: no variable has value reference %u", call, (unsigned)vr);
+    else snprintf(msg, sizeof msg, "%s: %s (value reference %u) is not of that type, or not settable",
+                  call, names[vr], (unsigned)vr);
+    say(h, fmi2Error, msg);
+    return fmi2Error;
+}
+
+/* The FMI functions a model without state kinds, derivatives or asynchronous steps
+   answers alike. */
+#define FMU_COMMON_FUNCTIONS                                                                                \
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }                                        \
+const char *fmi2GetVersion(void) { return fmi2Version; }                                                    \
+fmi2Status fmi2CancelStep(fmi2Component c) { (void)c; return fmi2Error; }                                   \
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,           \
+                                        const fmi2ValueReference z[], size_t nz, const fmi2Real dv[],       \
+                                        fmi2Real dz[])                                                      \
+{ (void)c; (void)u; (void)nu; (void)z; (void)nz; (void)dv; (void)dz; return fmi2Error; }                    \
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,            \
+                                       const fmi2Integer order[], const fmi2Real v[])                       \
+{ (void)c; (void)vr; (void)n; (void)order; (void)v; return fmi2Error; }                                     \
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,           \
+                                        const fmi2Integer order[], fmi2Real v[])                            \
+{ (void)c; (void)vr; (void)n; (void)order; (void)v; return fmi2Error; }                                     \
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind k, fmi2Status *v)                            \
+{ (void)c; (void)k; (void)v; return fmi2Discard; }                                                          \
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind k, fmi2Real *v)                          \
+{ (void)c; (void)k; (void)v; return fmi2Discard; }                                                          \
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind k, fmi2Integer *v)                    \
+{ (void)c; (void)k; (void)v; return fmi2Discard; }                                                          \
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind k, fmi2Boolean *v)                    \
+{ (void)c; (void)k; (void)v; return fmi2Discard; }                                                          \
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind k, fmi2String *v)                      \
+{ (void)c; (void)k; (void)v; return fmi2Discard; }                                                          \
+fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[])          \
+{ (void)c; (void)vr; (void)v; return n ? fmi2Error : fmi2OK; }                                              \
+fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[])    \
+{ (void)c; (void)vr; (void)v; return n ? fmi2Error : fmi2OK; }
+
+/* Instantiation (co-simulation only; `start(instance)` sets the defaults), freeing,
+   and debug logging, for an instance struct Instance with a `Host host` member. */
+#define FMU_INSTANCE_FUNCTIONS(Instance, fallback_name, start)                                              \
+fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String resources,        \
+                              const fmi2CallbackFunctions *cb, fmi2Boolean visible, fmi2Boolean logging)   \
+{                                                                                                           \
+    (void)guid; (void)resources; (void)visible;                                                             \
+    if (type != fmi2CoSimulation) return NULL;                                                              \
+    Instance *x = calloc(1, sizeof *x);                                                                     \
+    if (!x) return NULL;                                                                                    \
+    host_init(&x->host, name, cb, logging, fallback_name);                                                  \
+    start(x);                                                                                               \
+    return x;                                                                                               \
+}                                                                                                           \
+void fmi2FreeInstance(fmi2Component c) { free(c); }                                                         \
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cats[])          \
+{                                                                                                           \
+    (void)n; (void)cats;                                                                                    \
+    ((Instance *)c)->host.logging = on;                                                                     \
+    return fmi2OK;                                                                                          \
+}
+
+/* FMU state: the whole model state is the member `field` (of type State) of the
+   instance struct Instance; get, set, free and (de)serialize copy it whole. */
+#define FMU_STATE_FUNCTIONS(Instance, State, field)                                                         \
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *st)                                               \
+{                                                                                                           \
+    State *copy = *st ? (State *)*st : malloc(sizeof(State));                                               \
+    if (!copy) return fmi2Error;                                                                            \
+    *copy = ((Instance *)c)->field;                                                                         \
+    *st = copy;                                                                                             \
+    return fmi2OK;                                                                                          \
+}                                                                                                           \
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate st)                                                \
+{                                                                                                           \
+    if (!st) return fmi2Error;                                                                              \
+    ((Instance *)c)->field = *(State *)st;                                                                  \
+    return fmi2OK;                                                                                          \
+}                                                                                                           \
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *st)                                              \
+{                                                                                                           \
+    (void)c;                                                                                                \
+    free(*st);                                                                                              \
+    *st = NULL;                                                                                             \
+    return fmi2OK;                                                                                          \
+}                                                                                                           \
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate st, size_t *size)                       \
+{                                                                                                           \
+    (void)c; (void)st;                                                                                      \
+    *size = sizeof(State);                                                                                  \
+    return fmi2OK;                                                                                          \
+}                                                                                                           \
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate st, fmi2Byte bytes[], size_t size)           \
+{                                                                                                           \
+    (void)c;                                                                                                \
+    if (size < sizeof(State)) return fmi2Error;                                                             \
+    memcpy(bytes, st, sizeof(State));                                                                       \
+    return fmi2OK;                                                                                          \
+}                                                                                                           \
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *st)  \
+{                                                                                                           \
+    (void)c;                                                                                                \
+    if (size != sizeof(State)) return fmi2Error;                                                            \
+    State *copy = malloc(sizeof(State));                                                                    \
+    if (!copy) return fmi2Error;                                                                            \
+    memcpy(copy, bytes, sizeof(State));                                                                     \
+    *st = copy;                                                                                             \
+    return fmi2OK;                                                                                          \
+}
+
+#endif
