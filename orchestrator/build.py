@@ -38,6 +38,7 @@ MODELS = {
     "TwoLinkArmC": "c/two_link_arm.c",
     "OperatorC": "c/operator.c",
     "EnvironmentC": "c/environment.c",
+    "DelayChannelC": "c/delay_channel.c",
 }
 
 

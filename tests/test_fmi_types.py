@@ -27,7 +27,8 @@ def _instance(fmu):
 TYPED = {"TwoLinkArm": ["Integer"], "DelayChannel": ["Integer"], "NtsmController": ["Integer"],
          "Ntsm1Controller": ["Integer"], "Ntsm2Controller": ["Integer"], "PdDampingController": [],
          "PdPlusDampingController": [], "Operator": [], "Environment": ["Boolean"], "Recorder": [],
-         "TwoLinkArmC": ["Integer"], "OperatorC": [], "EnvironmentC": ["Boolean"]}
+         "TwoLinkArmC": ["Integer"], "OperatorC": [], "EnvironmentC": ["Boolean"],
+         "DelayChannelC": ["Integer"]}
 
 
 def _wrong_calls():

@@ -189,7 +189,7 @@ def test_fmucontainer_packs_the_system_into_one_fmu_with_the_same_result(probed,
 
 #: Each C twin, the pythonfmu FMU it swaps in for, and the paper's instances of it.
 TWINS = {"TwoLinkArmC": ("TwoLinkArm", ("master_plant", "slave_plant")), "OperatorC": ("Operator", ("operator",)),
-         "EnvironmentC": ("Environment", ("environment",))}
+         "EnvironmentC": ("Environment", ("environment",)), "DelayChannelC": ("DelayChannel", ("channel_ms", "channel_sm"))}
 
 
 @pytest.mark.parametrize("twin", sorted(TWINS))
@@ -199,7 +199,9 @@ def test_each_c_twin_swaps_in_by_changing_one_line_and_gives_the_same_bits(fmus,
     assert c_md.coSimulation.needsExecutionTool is False
 
     def start(v):
-        return None if v.start is None else str(v.start).lower() if v.type == "Boolean" else float(v.start)
+        if v.start is None or v.type == "String":
+            return v.start
+        return str(v.start).lower() if v.type == "Boolean" else float(v.start)
 
     def interface(md):  # value references may differ: a host connects by name
         return {v.name: (v.type, v.causality, v.variability, v.unit, start(v)) for v in md.modelVariables}

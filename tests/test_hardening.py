@@ -218,6 +218,9 @@ OUT_OF_RANGE = [
     ("Environment", {"k": -100.0}, "k"),
     ("TwoLinkArm", {"m1": 0.0}, "m1"),
     ("TwoLinkArm", {"fv[2]": -0.3}, "fv[2]"),
+    ("DelayChannelC", {"d0": 0.05}, "d0"),                       # the C twin checks like the Python one
+    ("DelayChannelC", {"w[2]": 20.0}, "a[1]"),
+    ("EnvironmentC", {"k": -100.0}, "k"),
     ("TwoLinkArmC", {"l2": float("nan")}, "l2"),
     ("TwoLinkArmC", {"fc[1]": -0.1}, "fc[1]"),
     ("NtsmController", {"sigma": 1.5}, "sigma"),
@@ -435,3 +438,12 @@ def test_a_read_only_results_folder_is_one_line_naming_it(tmp_path, fmus):
     err = " ".join(proc.stderr.split())
     assert proc.returncode == 1 and f"{ro / 'out'}: Read-only file system" in err and "Traceback" not in err, err
     assert not list(tmp.iterdir())
+
+
+@pytest.mark.parametrize("params, message", [({"mode": 1}, "mode 1 (packet) is not in DelayChannelC"),
+                                             ({"delay_kind": 2}, "delay_kind 2 (trace) needs mode 1 (packet)")])
+def test_the_c_channel_refuses_what_only_the_python_one_does(fmus, caplog, params, message):
+    c = Single(fmus["DelayChannelC"], params)
+    with pytest.raises(Exception, match="fmi2ExitInitializationMode"):
+        c.start()
+    assert message in caplog.text

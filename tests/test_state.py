@@ -12,7 +12,8 @@ STEPS, SAVE_AT, H = 400, 250, 1e-3
 #: Parameters that make each model's outputs move within the 0.4 s of the test.
 PARAMETERS = {"Operator": {"start[1]": 0.3, "end[1]": 0.35}, "OperatorC": {"start[1]": 0.3, "end[1]": 0.35},
               "Environment": {"wall": True, "c": 0.0}, "EnvironmentC": {"wall": True, "c": 0.0},
-              "DelayChannel": {"d0": 0.1, "a[1]": 0.02, "a[2]": 0.02, "a[3]": 0.01}}
+              "DelayChannel": {"d0": 0.1, "a[1]": 0.02, "a[2]": 0.02, "a[3]": 0.01},
+              "DelayChannelC": {"d0": 0.1, "a[1]": 0.02, "a[2]": 0.02, "a[3]": 0.01}}
 #: Extra cases: (model, parameters) under a name of their own.
 CASES = {"DelayChannel-packets": ("DelayChannel", {"mode": 1, "delay_kind": 0, "d0": 0.05, "jitter_kind": 3,
                                                    "jitter_scale": 0.003, "jitter_shape": 2.0, "loss_kind": 2,

@@ -66,6 +66,8 @@ static int parameters_in_range(Environment *e)
 }
 
 FMU_COMMON_FUNCTIONS
+FMU_NO_STRINGS
+FMU_NONE_OF(Integer, Environment, NAMES, N_VR)
 FMU_STATE_FUNCTIONS(Environment, State, s)
 
 static void on_instantiate(Environment *e) { defaults(&e->s); }
@@ -121,18 +123,6 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
         e->s.r[vr[i]] = v[i];
     }
     return fmi2OK;
-}
-
-fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[])
-{
-    (void)v;
-    return n ? refuse_access(&((Environment *)c)->host, "fmi2GetInteger", vr[0], NAMES, N_VR) : fmi2OK;
-}
-
-fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[])
-{
-    (void)v;
-    return n ? refuse_access(&((Environment *)c)->host, "fmi2SetInteger", vr[0], NAMES, N_VR) : fmi2OK;
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[])

@@ -90,7 +90,24 @@ fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind k, fmi2Int
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind k, fmi2Boolean *v)                    \
 { (void)c; (void)k; (void)v; return fmi2Discard; }                                                          \
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind k, fmi2String *v)                      \
-{ (void)c; (void)k; (void)v; return fmi2Discard; }                                                          \
+{ (void)c; (void)k; (void)v; return fmi2Discard; }
+
+/* The accessors of one type for a model without variables of it (Type: Integer or
+   Boolean): any value reference is refused, named from NAMES (n of them). */
+#define FMU_NONE_OF(Type, Instance, NAMES, n)                                                               \
+fmi2Status fmi2Get##Type(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2##Type v[])       \
+{                                                                                                           \
+    (void)v;                                                                                                \
+    return nvr ? refuse_access(&((Instance *)c)->host, "fmi2Get" #Type, vr[0], NAMES, n) : fmi2OK;          \
+}                                                                                                           \
+fmi2Status fmi2Set##Type(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2##Type v[]) \
+{                                                                                                           \
+    (void)v;                                                                                                \
+    return nvr ? refuse_access(&((Instance *)c)->host, "fmi2Set" #Type, vr[0], NAMES, n) : fmi2OK;          \
+}
+
+/* The String accessors of a model without String variables. */
+#define FMU_NO_STRINGS                                                                                      \
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[])          \
 { (void)c; (void)vr; (void)v; return n ? fmi2Error : fmi2OK; }                                              \
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[])    \

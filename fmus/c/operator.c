@@ -62,6 +62,9 @@ static void defaults(State *s)
 }
 
 FMU_COMMON_FUNCTIONS
+FMU_NO_STRINGS
+FMU_NONE_OF(Integer, Operator, NAMES, N_VR)
+FMU_NONE_OF(Boolean, Operator, NAMES, N_VR)
 FMU_STATE_FUNCTIONS(Operator, State, s)
 
 static void on_instantiate(Operator *o) { defaults(&o->s); }
@@ -117,30 +120,6 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
         o->s.r[vr[i]] = v[i];
     }
     return fmi2OK;
-}
-
-fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[])
-{
-    (void)v;
-    return n ? refuse_access(&((Operator *)c)->host, "fmi2GetInteger", vr[0], NAMES, N_VR) : fmi2OK;
-}
-
-fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[])
-{
-    (void)v;
-    return n ? refuse_access(&((Operator *)c)->host, "fmi2SetInteger", vr[0], NAMES, N_VR) : fmi2OK;
-}
-
-fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[])
-{
-    (void)v;
-    return n ? refuse_access(&((Operator *)c)->host, "fmi2GetBoolean", vr[0], NAMES, N_VR) : fmi2OK;
-}
-
-fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[])
-{
-    (void)v;
-    return n ? refuse_access(&((Operator *)c)->host, "fmi2SetBoolean", vr[0], NAMES, N_VR) : fmi2OK;
 }
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior)

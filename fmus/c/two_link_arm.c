@@ -149,6 +149,7 @@ static void publish_initial(State *s)
 }
 
 FMU_COMMON_FUNCTIONS
+FMU_NO_STRINGS
 FMU_STATE_FUNCTIONS(Arm, State, s)
 
 static void on_instantiate(Arm *a)
@@ -221,6 +222,8 @@ static const char *const NAMES[N_VR] = {
     "q0[1]", "q0[2]", "dq0[1]", "dq0[2]", "substeps", "tau[1]", "tau[2]", "F[1]", "F[2]",
     "q[1]", "q[2]", "dq[1]", "dq[2]", "ddq[1]", "ddq[2]", "ddq_mode"};
 
+FMU_NONE_OF(Boolean, Arm, NAMES, N_VR)
+
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[])
 {
     Arm *a = c;
@@ -266,18 +269,6 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
         else return refuse_access(&a->host, "fmi2SetInteger", vr[i], NAMES, N_VR);
     }
     return fmi2OK;
-}
-
-fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[])
-{
-    (void)c; (void)vr; (void)v;
-    return n ? fmi2Error : fmi2OK;
-}
-
-fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[])
-{
-    (void)c; (void)vr; (void)v;
-    return n ? fmi2Error : fmi2OK;
 }
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior)
