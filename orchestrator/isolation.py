@@ -76,10 +76,9 @@ def bundled_units(fmu: Path) -> dict[str, Unit]:
 
 
 def runs_in_python(fmu: Path) -> bool:
-    """Whether ``fmu`` is a pythonfmu FMU: its execution tool is the Python interpreter
-    it is loaded into (it declares ``needsExecutionTool``)."""
-    with zipfile.ZipFile(fmu) as z:
-        return "resources/slavemodule.txt" in z.namelist()
+    """Whether ``fmu`` is a pythonfmu FMU (one that bundles Python code): its execution
+    tool is the Python interpreter it is loaded into (it declares ``needsExecutionTool``)."""
+    return bool(bundled_units(fmu))
 
 
 def extracted_units(folder: Path) -> dict[str, Unit]:

@@ -260,25 +260,18 @@ def article(word: str) -> str:
     return f"{'an' if word[:1] in 'aeiou' else 'a'} {word}"
 
 
-def initial_of(var: ScalarVariable) -> str:
-    """The variable's ``initial``, or the FMI 2.0 default for its causality and
-    variability when the model description leaves it out."""
-    if var.initial:
-        return var.initial
-    if var.causality in ("parameter", "input") or var.variability == "constant":
-        return "exact"
-    return "calculated"
-
-
 def not_settable(var: ScalarVariable) -> str | None:
     """Why FMI 2.0 forbids giving ``var`` a value before initialization (``None``
     when it allows it: a parameter, an input, a non-constant variable whose
     ``initial`` is exact or approx)."""
     if var.variability == "constant":
         return "is a constant"
-    if var.causality in ("parameter", "input") or initial_of(var) in ("exact", "approx"):
+    if var.causality == "independent":
+        return "is the independent variable (time)"
+    # fmpy fills in the FMI 2.0 default initial where the model description leaves it out
+    if var.causality in ("parameter", "input") or var.initial in ("exact", "approx"):
         return None
-    return (f"is {article(var.causality)} with initial=\"{initial_of(var)}\": FMI 2.0 lets a master set only "
+    return (f"is {article(var.causality)} with initial=\"{var.initial}\": FMI 2.0 lets a master set only "
             "parameters, inputs and variables whose initial is exact or approx")
 
 
