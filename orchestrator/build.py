@@ -39,6 +39,7 @@ MODELS = {
     "OperatorC": "c/operator.c",
     "EnvironmentC": "c/environment.c",
     "DelayChannelC": "c/delay_channel.c",
+    "NtsmControllerC": "c/ntsm_controller.c",
 }
 
 

@@ -28,7 +28,7 @@ TYPED = {"TwoLinkArm": ["Integer"], "DelayChannel": ["Integer"], "NtsmController
          "Ntsm1Controller": ["Integer"], "Ntsm2Controller": ["Integer"], "PdDampingController": [],
          "PdPlusDampingController": [], "Operator": [], "Environment": ["Boolean"], "Recorder": [],
          "TwoLinkArmC": ["Integer"], "OperatorC": [], "EnvironmentC": ["Boolean"],
-         "DelayChannelC": ["Integer"]}
+         "DelayChannelC": ["Integer"], "NtsmControllerC": ["Integer"]}
 
 
 def _wrong_calls():

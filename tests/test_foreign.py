@@ -189,7 +189,8 @@ def test_fmucontainer_packs_the_system_into_one_fmu_with_the_same_result(probed,
 
 #: Each C twin, the pythonfmu FMU it swaps in for, and the paper's instances of it.
 TWINS = {"TwoLinkArmC": ("TwoLinkArm", ("master_plant", "slave_plant")), "OperatorC": ("Operator", ("operator",)),
-         "EnvironmentC": ("Environment", ("environment",)), "DelayChannelC": ("DelayChannel", ("channel_ms", "channel_sm"))}
+         "EnvironmentC": ("Environment", ("environment",)), "DelayChannelC": ("DelayChannel", ("channel_ms", "channel_sm")),
+         "NtsmControllerC": ("NtsmController", ("master_ctrl", "slave_ctrl"))}
 
 
 @pytest.mark.parametrize("twin", sorted(TWINS))
@@ -257,3 +258,51 @@ def test_the_c_environment_pushes_like_the_python_one_at_any_normal(fmus):
         assert pushed > 30  # the wall was met, not only free space
         for single in (python, c):
             single.close()
+
+
+CONTROLLER_OUTPUTS = ("tau[1]", "tau[2]", "e[1]", "e[2]", "s[1]", "s[2]", "W_norm", "omega_hat", "next_event_time")
+
+
+@pytest.mark.parametrize("source", [0, 1, 2, 3])
+def test_the_c_controller_computes_like_the_python_one_in_every_mode(fmus, source):
+    """Single FMUs under random inputs with a varying delay, each acceleration source,
+    a 3 ms sample period over 1 ms steps, initialization mode included: the same bits."""
+    import random
+    rng = random.Random(source)
+    params = {"ddqr_source": source, "ddqr_filter": 0.02, "sample_period": 0.003, "rbf_nodes": 5, "rbf_c0": -1.0,
+              "delta": 0.01 * (source == 3), "lam[1]": 8.5, "r1": 1.3, "r2": 0.5, "Gamma": 15.8, "mu": 0.2}
+    python, c = Single(fmus["NtsmController"], params), Single(fmus["NtsmControllerC"], params)
+
+    def inputs() -> dict[str, float]:
+        names = [f"{n}[{j}]" for n in ("q", "dq", "qr", "dqr", "ddqr") for j in (1, 2)]
+        values = {n: rng.uniform(-1.5, 1.5) for n in names}
+        values.update({"delay": rng.uniform(0.05, 0.3), "delay_rate": rng.uniform(-0.5, 0.5),
+                       "delay_accel": rng.uniform(-3, 3)})
+        return values
+
+    start = inputs()
+    for single in (python, c):
+        single.set_many(start)
+    assert python.get(*CONTROLLER_OUTPUTS) == c.get(*CONTROLLER_OUTPUTS)  # in initialization mode
+    for single in (python, c):
+        single.start()
+    for k in range(1, 401):
+        state = inputs()
+        for single in (python, c):
+            single.set_many(state)
+            single.step_to(k * 1e-3)
+        a, b = python.get(*CONTROLLER_OUTPUTS), c.get(*CONTROLLER_OUTPUTS)
+        assert a == b, (source, k)
+    assert b[6] > 0.0 and b[7] > 0.0 and np.isfinite(b[8])  # W_hat and omega_hat adapted; samples announced
+    for single in (python, c):
+        single.close()
+
+
+def test_the_c_controller_refuses_what_the_python_one_refuses(fmus):
+    from orchestrator.slave import SlaveError
+    for bad in ({"sigma": 0.0}, {"r1": 2.0}, {"rbf_nodes": 0}, {"ddqr_source": 7}, {"K2[2]": -1.0},
+                {"ddqr_source": 1, "ddqr_filter": 0.0}, {"sample_period": -1e-3}):
+        for model in ("NtsmController", "NtsmControllerC"):
+            single = Single(fmus[model], bad)
+            with pytest.raises(SlaveError, match="fmi2ExitInitializationMode"):
+                single.start()

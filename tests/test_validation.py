@@ -34,9 +34,11 @@ _CTRL = CONTRACT["NtsmController"]
 for _m in ("Ntsm1Controller", "Ntsm2Controller", "PdDampingController", "PdPlusDampingController"):
     CONTRACT[_m] = {"inputs": _CTRL["inputs"], "outputs": dict(_CTRL["outputs"])}
 CONTRACT["Ntsm2Controller"]["outputs"].update({"s[1]": "rad", "s[2]": "rad"})
-for _c in ("TwoLinkArm", "Operator", "Environment", "DelayChannel"):  # each C twin swaps in for its pythonfmu FMU
+TWINS = ("TwoLinkArm", "Operator", "Environment", "DelayChannel", "NtsmController")
+for _c in TWINS:  # each C twin swaps in for its pythonfmu FMU
     CONTRACT[f"{_c}C"] = CONTRACT[_c]
-FEEDTHROUGH = {m: m.endswith("Controller") or m.startswith("Environment") for m in CONTRACT if m != "Recorder"}
+FEEDTHROUGH = {m: m.removesuffix("C").endswith("Controller") or m.startswith("Environment")
+               for m in CONTRACT if m != "Recorder"}
 
 
 @pytest.mark.parametrize("model", sorted(build.MODELS))
