@@ -51,17 +51,16 @@ from typing import Sequence
 
 import numpy as np
 
-from teleopmodels.timebase import TICKS_PER_SECOND, ticks_at_or_after, to_seconds
+from teleopmodels.timebase import to_seconds
 
-from . import coupling
+from . import coupling, loops
 from .execution import Execution
 from .layout import ValueLayout
+from .loops import ModelTerminated
 from .observers import Observer
 from .scenario import System
 
 LOG = logging.getLogger("orchestrator")
-#: The FMI 2.0 status fmi2Discard: a step not done, or (with fmi2Terminated) a model's end.
-FMI2_DISCARD = 2
 MAX_INIT_SWEEPS = 10
 
 
@@ -86,18 +85,9 @@ class RunStats:
     fmu_time: dict[str, float] | None = None
     #: The FMU that ended the run by ending its own simulation, if one did.
     ended_by: "ModelTerminated | None" = None
-
-
-class ModelTerminated(Exception):
-    """An FMU ended its own simulation: a step returned fmi2Discard and the FMU reports
-    ``fmi2Terminated``. Not an error: the run ends at the communication point before
-    that step (``instance``, its ``fmi2LastSuccessfulTime`` ``last_successful_time``
-    (s), and the time ``t`` (s) the step started at)."""
-
-    def __init__(self, instance: str, last_successful_time: float, t: float) -> None:
-        super().__init__(f"{instance} ended its simulation (fmi2Terminated) at t = {last_successful_time:.9g} s; "
-                         f"the run ends at the communication point before, t = {t:.9g} s")
-        self.instance, self.last_successful_time, self.t = instance, last_successful_time, t
+    #: Wall time (s) of the stepping loop alone: the FMI calls, the loop, the observers'
+    #: blocks; not instantiation, initialization or termination.
+    loop_time: float = 0.0
 
 
 def _timed(fn, name: str, totals: dict[str, float]):
@@ -113,24 +103,40 @@ def _timed(fn, name: str, totals: dict[str, float]):
 
 
 class MasterAlgorithm:
-    """Runs a :class:`System` with ``observers``; ``profile`` times every FMI call of
-    the step loop per instance (slower: for ``bench``)."""
+    """Runs a :class:`System` with ``observers``, stepped by the loop ``loop``
+    (:data:`orchestrator.loops.LOOPS`; ``auto`` picks ``native`` where it can be built);
+    ``profile`` times every FMI call of the step loop per instance (slower: for
+    ``bench``); ``dry`` steps with FMI calls that do nothing (the loop's own cost, for
+    ``bench``: the FMUs are instantiated and initialized, never stepped)."""
 
-    def __init__(self, system: System, observers: Sequence[Observer] = (), profile: bool = False) -> None:
+    def __init__(self, system: System, observers: Sequence[Observer] = (), profile: bool = False,
+                 loop: str = "auto", dry: bool = False) -> None:
         self.system = system
         self.observers = list(observers)
-        self.profile = profile
+        self.profile, self.dry = profile, dry
         self.stages = coupling.stages(system)
         self.layout = ValueLayout.of(system, [name for obs in self.observers for name in obs.needs])
-        self._halt = [False]
+        #: the loop that steps the run: ``python`` or ``native``
+        self.loop = loops.choose(loop)
+        ex = system.experiment
+        self._stepping = loops.Stepping(ex.start, ex.stop, ex.step, ex.min_step,
+                                        self.layout.events if ex.variable_step else [], ticks=ex.start)
         self._signal = 0
-        #: the tick reached and the steps taken so far (kept when a run fails)
-        self.ticks, self.steps = system.experiment.start, 0
+
+    @property
+    def ticks(self) -> int:
+        """The tick reached so far (kept when a run fails)."""
+        return self._stepping.ticks
+
+    @property
+    def steps(self) -> int:
+        """The steps taken so far (kept when a run fails)."""
+        return self._stepping.steps
 
     def request_stop(self, signal: int = 0) -> None:
         """End the run after the step in progress (safe from a signal handler; the
         signal's number goes into the :class:`RunInterrupted` raised)."""
-        self._halt[0] = True
+        self._stepping.halt.value = 1
         self._signal = signal
 
     def _stage_plan(self, execution: Execution, fmu_time: dict[str, float] | None = None):
@@ -189,7 +195,7 @@ class MasterAlgorithm:
         ex = self.system.experiment
         wall0 = time.perf_counter()
         fmu_time: dict[str, float] | None = {} if self.profile else None
-        self.ticks, self.steps = ex.start, 0
+        self._stepping.ticks, self._stepping.steps = ex.start, 0
         with Execution(self.system, self.layout) as execution:
             self._initialize(execution)
             started: list[Observer] = []
@@ -199,12 +205,18 @@ class MasterAlgorithm:
                 for obs in self.observers:
                     obs.on_start(self.layout.index, self.ticks, execution.values)
                     started.append(obs)
+                timed = fmu_time if self.loop == "python" else None  # the C loop times its own calls
+                block = loops.Block(len(execution.values), self.observers)
+                plan = self._stage_plan(execution, timed)
+                loop0 = time.perf_counter()
                 try:
-                    self._step_loop(self._stage_plan(execution, fmu_time), execution.values)
+                    loops.run(self.loop, loops.dry(plan) if self.dry else plan, execution.values, self._stepping,
+                              block, fmu_time)
                 except ModelTerminated as end:  # a normal end: every FMU is terminated below
                     LOG.info("%s", end)
                     ended_by = end
-                if self._halt[0]:
+                loop_time = time.perf_counter() - loop0
+                if self._stepping.halt.value:
                     raise RunInterrupted(f"interrupted at t = {to_seconds(self.ticks):.9g} s", self._signal)
                 for s in execution.slaves.values():
                     s.terminate()
@@ -220,53 +232,4 @@ class MasterAlgorithm:
                         failures.append(exc)
                 if failures and error is None:
                     raise failures[0]
-        return RunStats(self.steps, time.perf_counter() - wall0, self.ticks, fmu_time, ended_by)
-
-    def _step_loop(self, plan, values: np.ndarray) -> None:
-        ex, observers, halt = self.system.experiment, self.observers, self._halt
-        take = values.take  # the method: numpy's module-level take adds a Python layer
-        copyto = np.copyto
-        events = self.layout.events if ex.variable_step and len(self.layout.events) else None
-        start, stop, step, min_step = ex.start, ex.stop, ex.step, ex.min_step
-        ticks, steps = start, 0
-        last_event, event_tick = None, None
-        try:
-            while ticks < stop and not halt[0]:
-                nxt = min(start + ((ticks - start) // step + 1) * step, stop)
-                if events is not None:
-                    ev = min(values[i] for i in events)
-                    if ev != last_event:
-                        last_event, event_tick = ev, ticks_at_or_after(ev)
-                    if event_tick is not None and ticks < event_tick < nxt:
-                        nxt = event_tick
-                if nxt - ticks < min_step and nxt != stop:
-                    nxt = min(ticks + min_step, stop)
-                t, h = ticks / TICKS_PER_SECOND, (nxt - ticks) / TICKS_PER_SECOND
-                for _, fills, casts_in, sets, stepping, gets, casts_out in plan:
-                    for buf, idx in fills:
-                        take(idx, out=buf, mode="clip")
-                    for dst, src in casts_in:
-                        copyto(dst, src, casting="unsafe")
-                    for fn, args, name, slave in sets:
-                        status = fn(*args)
-                        if status > 1:
-                            slave.fail(name, status, t)
-                    for fn, comp, slave in stepping:
-                        status = fn(comp, t, h, 1)
-                        if status > 1:
-                            last = slave.ended_itself() if status == FMI2_DISCARD else None
-                            if last is not None:
-                                raise ModelTerminated(slave.name, last, t)
-                            slave.fail(f"fmi2DoStep(h = {h:.9g} s)", status, t)
-                    for fn, args, name, slave in gets:
-                        status = fn(*args)
-                        if status > 1:
-                            slave.fail(name, status, t + h)
-                    for dst, src in casts_out:
-                        copyto(dst, src, casting="unsafe")
-                ticks = nxt
-                steps += 1
-                for obs in observers:
-                    obs.on_step(ticks, values)
-        finally:
-            self.ticks, self.steps = ticks, steps
+        return RunStats(self.steps, time.perf_counter() - wall0, self.ticks, fmu_time, ended_by, loop_time)

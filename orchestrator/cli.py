@@ -5,7 +5,6 @@ import argparse
 import logging
 import os
 import signal
-import statistics
 from pathlib import Path
 
 from rich.console import Console
@@ -14,9 +13,10 @@ from rich.table import Table
 
 from teleopmodels.timebase import to_seconds
 
-from . import build, container, coupling, ssp, writers
+from . import build, container, coupling, loops, ssp, writers
 from .algorithm import RunInterrupted
 from .analysis import comparison
+from .bench import BenchError, bench, loops_to_time
 from .build import BuildError
 from .files import FolderInUse, write_atomically
 from .run import load_system, results_folder, run_scenario, simulate
@@ -32,6 +32,12 @@ def _experiment_args(p: argparse.ArgumentParser, stop: bool = True, scheme: bool
     p.add_argument("--step", type=float, help="override the nominal communication step (s)")
     if scheme:
         p.add_argument("--coupling", choices=list(coupling.SCHEMES), help="override the coupling scheme")
+
+
+def _loop_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--loop", choices=loops.LOOPS, default="auto",
+                   help="the stepping loop: native (C) or python (the reference); the same bytes either way "
+                        "(default auto: native where a C compiler can build it)")
 
 
 def _positive(kind):
@@ -72,6 +78,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out", type=Path, help="results folder (default results/<scenario name>)")
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     run.add_argument("--quiet", action="store_true", help="no progress bar, no summary table")
+    _loop_arg(run)
     cmp = sub.add_parser("compare", help="run a comparison study and write results/<study>/")
     cmp.add_argument("study", type=Path, help="study JSON file (a base scenario and its variants)")
     cmp.add_argument("--stop", type=float, help="override the stop time of every variant (s)")
@@ -80,6 +87,7 @@ def _parser() -> argparse.ArgumentParser:
     cmp.add_argument("--jobs", type=_positive(int), default=os.cpu_count() or 1,
                      help="parallel processes (default: the number of cores; 1 runs here, one after the other)")
     cmp.add_argument("--out", type=Path, help="results folder (default results/<study name>)")
+    _loop_arg(cmp)
     exp = sub.add_parser("export-ssp", help="write a scenario's system as an SSP 1.0 package")
     exp.add_argument("scenario", type=Path, help="scenario JSON file")
     exp.add_argument("out", type=Path, help="an .ssp archive, or a folder for any other name")
@@ -96,32 +104,20 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--force", action="store_true", help="rebuild even if up to date")
     bench = sub.add_parser("bench", help="time repeated runs of a scenario (nothing written)")
     _experiment_args(bench)
-    bench.add_argument("--runs", type=_positive(int), default=5, help="timed runs (default 5)")
+    bench.add_argument("--runs", type=_positive(int), default=5, help="timed runs per loop (default 5)")
+    bench.add_argument("--loop", choices=("both", "python", "native"), default="both",
+                       help="the loops to time (default both, side by side; native where it can be built)")
+    bench.add_argument("--libcosim", action="store_true",
+                       help="time libcosim on the system exported as SSP too (needs libcosimpy; compare with --coupling jacobi)")
     return parser
 
 
 def _bench(args, console: Console) -> None:
     system = load_system(args.scenario, args.stop, args.step, args.coupling)
-    ex = system.experiment
-    span = to_seconds(ex.stop - ex.start)
-    walls = []
-    for _ in range(args.runs):
-        stats, _ = simulate(system)
-        walls.append(stats.wall_time)
-    profiled, _ = simulate(system, profile=True)
-    median = statistics.median(walls)
-    table = Table(title=f"{system.file.name}: {span:g} s simulated, {stats.steps} steps, {args.runs} runs")
-    table.add_column("figure")
-    table.add_column("value", justify="right")
-    table.add_row("wall time, median (s)", f"{median:.3f}")
-    table.add_row("wall time, min / max (s)", f"{min(walls):.3f} / {max(walls):.3f}")
-    table.add_row("real-time factor (simulated / wall)", f"{span / median:.2f}")
-    total_fmu = sum(profiled.fmu_time.values())
-    for name, seconds in profiled.fmu_time.items():
-        table.add_row(f"inside {name} (s, profiled run)", f"{seconds:.3f}")
-    table.add_row("inside all FMU calls (s, profiled run)", f"{total_fmu:.3f}")
-    table.add_row("orchestrator's own share (profiled run)", f"{1 - total_fmu / profiled.wall_time:.1%}")
+    table, notes = bench(system, args.runs, loops_to_time(args.loop), args.libcosim)
     console.print(table)
+    for line in notes:
+        console.print(line)
 
 
 class StudyFailed(RuntimeError):
@@ -141,7 +137,7 @@ def _compare(args, console: Console) -> Path:
                   console=console, disable=not console.is_terminal) as bars:
         tasks = {name: bars.add_task(name, total=1.0) for name in study.variants}
         results = run_study(study, out, max(1, args.jobs), overrides,
-                            report=lambda name, fraction: bars.update(tasks[name], completed=fraction))
+                            report=lambda name, fraction: bars.update(tasks[name], completed=fraction), loop=args.loop)
     title = study.description or study.file.stem
     rows, skipped = comparison.write_comparison(out, title, labels, study.figures, results, study.metric_figures)
     if rows:
@@ -187,7 +183,7 @@ def _command(args: argparse.Namespace, console: Console) -> int:
         elif args.command == "run":
             system = load_system(args.scenario, args.stop, args.step, args.coupling, args.record_interval, args.format)
             out = _out_folder(args.out, args.scenario)
-            _, stats = run_scenario(system, out, figures_on=not args.no_figures, quiet=args.quiet)
+            _, stats = run_scenario(system, out, figures_on=not args.no_figures, quiet=args.quiet, loop=args.loop)
             if stats.ended_by:
                 console.print(escape(str(stats.ended_by)), highlight=False)
             console.print(f"results written to {escape(str(out))}")
@@ -216,7 +212,7 @@ def _command(args: argparse.Namespace, console: Console) -> int:
     except FolderInUse as exc:
         console.print(f"[red]error:[/red] {escape(str(exc))}", highlight=False)
         return 1
-    except (SlaveError, BuildError, StudyFailed) as exc:
+    except (SlaveError, BuildError, BenchError, StudyFailed) as exc:
         console.print(f"[red]error:[/red] {escape(str(exc))}", highlight=False)
         if args.command in ("run", "compare"):
             console.print("what was computed so far (time series included) is in the results folder")

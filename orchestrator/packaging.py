@@ -32,6 +32,7 @@ import tempfile
 import tokenize
 import zipfile
 from pathlib import Path
+from typing import Sequence
 from xml.etree import ElementTree as ET
 
 from .files import replacing
@@ -250,29 +251,39 @@ class CompileError(RuntimeError):
     """The C compiler failed; the message holds its output."""
 
 
+def compile_shared(source: Path, binary: Path, includes: Sequence[Path]) -> None:
+    """Compile the C file ``source`` into the shared library ``binary`` with the
+    ``includes`` folders, optimized, warnings on, floating-point contraction off: a
+    fused multiply-add (the default on some machines) would round differently from
+    the Python twin's ``a * b + c``. The compiler is ``$CC``, else ``cc`` or ``gcc``
+    (:class:`CompileError` when there is none, or it fails)."""
+    compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if compiler is None:
+        raise CompileError("no C compiler found (install gcc, or set CC)")
+    cmd = [compiler, "-std=c99", "-O2", "-ffp-contract=off", "-fPIC", "-shared", "-Wall", "-Wextra",
+           *(f"-I{folder}" for folder in includes), str(source), "-o", str(binary), "-lm"]
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+    except OSError as exc:  # $CC names no program
+        raise CompileError(f"{' '.join(cmd)}\n{exc}") from None
+    if proc.returncode != 0:
+        raise CompileError(f"{' '.join(cmd)}\n{proc.stdout}{proc.stderr}")
+
+
 def package_c(source: Path, fmu_path: Path) -> None:
     """Compile the C model ``source`` (its model description beside it, the same name
     ending ``.xml``; the headers it includes from its folder) into ``fmu_path`` (written
-    atomically), with the FMI 2.0 headers shipped by fmpy. The FMU holds the binary for
-    this platform and the sources under ``sources/``. Floating-point contraction is
-    off: a fused multiply-add (the default on some machines) would round differently
-    from the Python twin's ``a * b + c``."""
+    atomically), with the FMI 2.0 headers shipped by fmpy (see :func:`compile_shared`).
+    The FMU holds the binary for this platform and the sources under ``sources/``."""
     import fmpy
 
     headers = Path(fmpy.__file__).parent / "c-code"
     xml = description_of(source)
     local = sorted(source.parent.glob("*.h"))
     identifier = ET.parse(xml).getroot().find("CoSimulation").get("modelIdentifier")
-    compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
-    if compiler is None:
-        raise CompileError("no C compiler found (install gcc, or set CC)")
     with tempfile.TemporaryDirectory(prefix="teleop_cbuild_") as tmp:
         binary = Path(tmp) / f"{identifier}{fmpy.sharedLibraryExtension}"
-        cmd = [compiler, "-std=c99", "-O2", "-ffp-contract=off", "-fPIC", "-shared", "-Wall", "-Wextra",
-               f"-I{headers}", f"-I{source.parent}", str(source), "-o", str(binary), "-lm"]
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        if proc.returncode != 0:
-            raise CompileError(f"{' '.join(cmd)}\n{proc.stdout}{proc.stderr}")
+        compile_shared(source, binary, [headers, source.parent])
         with replacing(fmu_path) as partial, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
             z.write(xml, "modelDescription.xml")
             z.write(binary, f"binaries/{fmpy.platform}/{binary.name}")

@@ -69,15 +69,17 @@ def table_recorder(system: System, names: Sequence[str]) -> tuple[Recorder, Tabl
 
 
 def simulate(system: System, progress: bool = False, profile: bool = False,
-             observers: Sequence[Observer] = ()) -> tuple[RunStats, Table]:
-    """Run the system with its recording kept in memory (no file written); ``observers``
-    watch it too. Returns the run's figures and the recorded table."""
+             observers: Sequence[Observer] = (), loop: str = "auto", dry: bool = False) -> tuple[RunStats, Table]:
+    """Run the system with its recording kept in memory (no file written), stepped by
+    ``loop`` (:data:`orchestrator.loops.LOOPS`); ``observers`` watch it too; ``profile``
+    and ``dry`` as for :class:`~orchestrator.algorithm.MasterAlgorithm`. Returns the
+    run's figures and the recorded table."""
     recorder, table = table_recorder(system, system.recording.columns)
     watchers = [recorder, *observers]
     if progress:
         ex = system.experiment
         watchers.append(terminal_progress(system.file.stem, ex.start, ex.stop))
-    return MasterAlgorithm(system, watchers, profile=profile).run(), table
+    return MasterAlgorithm(system, watchers, profile=profile, loop=loop, dry=dry).run(), table
 
 
 @contextmanager
@@ -142,9 +144,11 @@ def _log_to(path: Path) -> logging.Handler:
 
 
 def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool = False,
-                 observers: Sequence[Observer] = (), origin: dict | None = None) -> tuple[dict | None, RunStats]:
-    """Run and write every result file into ``out``; returns the metrics (None if the
-    scenario has no analysis section) and the run's figures. A failure or an interrupt
+                 observers: Sequence[Observer] = (), origin: dict | None = None,
+                 loop: str = "auto") -> tuple[dict | None, RunStats]:
+    """Run, stepped by ``loop`` (:data:`orchestrator.loops.LOOPS`; either loop gives
+    the same bytes), and write every result file into ``out``; returns the metrics
+    (None if the scenario has no analysis section) and the run's figures. A failure or an interrupt
     propagates after every result of the steps so far is written. ``origin`` goes
     into run.json (where a scenario built by a study came from). The observers and the
     algorithm are made first, so a scenario they cannot serve is refused before
@@ -166,7 +170,8 @@ def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool
     watchers += observers
     if not quiet:
         watchers.append(terminal_progress(system.file.stem, ex.start, ex.stop))
-    algorithm = MasterAlgorithm(system, watchers)
+    algorithm = MasterAlgorithm(system, watchers, loop=loop)
+    record["loop"] = algorithm.loop
     with locked(out):
         clear(out, RESULT_FILES)  # nothing of an earlier run survives beside this one
         handler = _log_to(out / "run.log")

@@ -28,7 +28,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from . import build
+from . import build, loops
 from .analysis.metrics import JOINTS, SIDES
 from .observers.progress import Progress
 from .run import run_scenario, table_recorder
@@ -147,7 +147,7 @@ def variant_system(study: Study, variant: Variant) -> System:
 
 
 def run_variant(study_file: Path, name: str, out: Path, overrides: Mapping[str, Any],
-                report: Report | multiprocessing.Queue | None = None) -> VariantResult:
+                report: Report | multiprocessing.Queue | None = None, loop: str = "auto") -> VariantResult:
     """Run one variant into ``out/<name>/``; a process worker's entry point, so it
     rereads the study (validated by the parent: only this variant is loaded here) and
     returns errors as text (exceptions may not unpickle)."""
@@ -165,7 +165,7 @@ def run_variant(study_file: Path, name: str, out: Path, overrides: Mapping[str, 
             observers.append(Progress(ex.start, ex.stop, lambda fraction: report(name, fraction)))
         origin = {"study": str(study.file), "variant": name}
         metrics, _ = run_scenario(system, out / name, figures_on=False, quiet=True,
-                                  observers=observers, origin=origin)
+                                  observers=observers, origin=origin, loop=loop)
     except Exception as exc:  # noqa: BLE001 - reported per variant; the others go on
         return VariantResult(name, error=f"{type(exc).__name__}: {exc}")
     t, data = table.table()
@@ -179,19 +179,20 @@ def _queue_reporter(q) -> Report:
 
 
 def run_study(study: Study, out: Path, jobs: int, overrides: Mapping[str, Any] | None = None,
-              report: Report | None = None) -> dict[str, VariantResult]:
+              report: Report | None = None, loop: str = "auto") -> dict[str, VariantResult]:
     """Run every variant (``jobs`` processes at most; 1 runs them here, one after
-    the other) and return the results in the study's order. A variant whose process
+    the other), stepped by ``loop``, and return the results in the study's order. A variant whose process
     dies (a signal, a crash inside an FMU) takes the pool's other runs with it: those
     are run again, each alone in a fresh process, so that only the one that dies
     again is reported as :data:`DIED`."""
     # load_study built every FMU the variants use, so no two workers build at once
     names = list(study.variants)
+    loop = loops.choose(loop)  # built here, once, not by every worker
     if jobs <= 1:
-        return {name: run_variant(study.file, name, out, overrides or {}, report) for name in names}
-    results, died = _pooled(study.file, names, out, jobs, overrides or {}, report)
+        return {name: run_variant(study.file, name, out, overrides or {}, report, loop) for name in names}
+    results, died = _pooled(study.file, names, out, jobs, overrides or {}, report, loop)
     for name in died:
-        alone, again = _pooled(study.file, [name], out, 1, overrides or {}, report)
+        alone, again = _pooled(study.file, [name], out, 1, overrides or {}, report, loop)
         results.update(alone)
         if again:
             results[name] = VariantResult(name, error=DIED)
@@ -203,7 +204,7 @@ DIED = "its process died while it ran (killed by a signal, out of memory, or a c
 
 
 def _pooled(study_file: Path, names: list[str], out: Path, jobs: int, overrides: Mapping[str, Any],
-            report: Report | None) -> tuple[dict[str, VariantResult], list[str]]:
+            report: Report | None, loop: str) -> tuple[dict[str, VariantResult], list[str]]:
     """Run ``names`` in a pool of ``jobs`` fresh processes: their results, and the
     names whose run ended with the pool broken (a worker died)."""
     results: dict[str, VariantResult] = {}
@@ -211,7 +212,7 @@ def _pooled(study_file: Path, names: list[str], out: Path, jobs: int, overrides:
     ctx = multiprocessing.get_context("spawn")
     with ctx.Manager() as manager, ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
         q = manager.Queue()
-        futures = {pool.submit(run_variant, study_file, name, out, overrides, q if report else None): name
+        futures = {pool.submit(run_variant, study_file, name, out, overrides, q if report else None, loop): name
                    for name in names}
         pending = set(futures)
         while pending:

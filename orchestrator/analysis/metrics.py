@@ -24,6 +24,7 @@ import numpy as np
 
 from teleopmodels.timebase import to_seconds
 
+from ..observers.blocks import FixedBlocks
 from ..scenario import System
 
 SIDES = ("master", "slave")
@@ -258,9 +259,7 @@ class MetricsObserver:
         self._joints = {(side, j): _Joint(self._extra, self._forces, self._threshold, self._quiet)
                         for side in SIDES for j in JOINTS}
         self._slopes = {(side, name): Slope(self._late) for side in SIDES for name in ("omega_hat", "W_norm")}
-        self._t = np.empty(BLOCK)
-        self._rows = np.empty((BLOCK, len(self.needs)))
-        self._n = 0
+        self._block = FixedBlocks(BLOCK, len(self.needs), self._process)
         self._t0: float | None = None
         self._last: np.ndarray | None = None
 
@@ -268,21 +267,13 @@ class MetricsObserver:
         self._pick = np.array([index[name] for name in self.needs], dtype=np.intp)
         self._col = {name: k for k, name in enumerate(self.needs)}
         self._t0 = to_seconds(ticks)
-        self.on_step(ticks, values)
+        self.on_steps(np.array([ticks], np.int64), values[np.newaxis])
 
-    def on_step(self, ticks: int, values: np.ndarray) -> None:
-        n = self._n
-        self._t[n] = to_seconds(ticks)
-        values.take(self._pick, out=self._rows[n], mode="clip")
-        self._n = n + 1
-        if self._n == BLOCK:
-            self._process()
+    def on_steps(self, ticks: np.ndarray, rows: np.ndarray) -> None:
+        self._block.add(ticks, rows[:, self._pick])
 
-    def _process(self) -> None:
-        n = self._n
-        if not n:
-            return
-        t, rows = self._t[:n], self._rows[:n]
+    def _process(self, ticks: np.ndarray, rows: np.ndarray) -> None:
+        t = to_seconds(ticks)  # elementwise, one division each, as for a single tick
         col = self._col
         for (side, j), joint in self._joints.items():
             ctrl, plant = self._controllers[side], self._plants[side]
@@ -291,10 +282,9 @@ class MetricsObserver:
         for (side, name), slope in self._slopes.items():
             slope.add(t, rows[:, col[f"{self._controllers[side]}.{name}"]])
         self._t1, self._last = float(t[-1]), rows[-1].copy()
-        self._n = 0
 
     def on_end(self, error: BaseException | None) -> None:
-        self._process()
+        self._block.drain()
 
     @property
     def started(self) -> bool:

@@ -9,9 +9,14 @@ order given, at these points and no others:
 2. ``on_start(index, ticks, values)`` once, after initialization: ``index`` maps each
    output read to its place in ``values``, the master's value vector, which holds
    the values at the start time ``ticks``.
-3. ``on_step(ticks, values)`` after every communication step, with every stage of
-   the step done: ``values`` holds the values at ``ticks``. It is the master's own
-   buffer: read it, copy from it, never keep or change it.
+3. ``on_steps(ticks, rows)`` with the communication steps done since the last call,
+   in time order, each with every stage of the step done: ``ticks`` (int64) the
+   communication points reached, ``rows`` (one row per tick) the value vector at
+   each. The stepping loop hands them over in blocks (:mod:`orchestrator.loops`: at
+   most 4096 rows, at least every half second of wall time, and at the end), so an
+   observer's work is per block, not per step, and its results must not depend on
+   where the blocks end. Both arrays are the loop's own buffers: read them, copy from
+   them, never keep or change them.
 4. ``on_end(error)`` once for every observer whose ``on_start`` was called, at the
    end of the run: ``error`` is ``None`` when the run reached its stop time, else
    the exception that ended it (a failed FMU call, an interrupt), which the master
@@ -37,5 +42,5 @@ class Observer(Protocol):
     needs: Sequence[str]
 
     def on_start(self, index: Mapping[str, int], ticks: int, values: np.ndarray) -> None: ...
-    def on_step(self, ticks: int, values: np.ndarray) -> None: ...
+    def on_steps(self, ticks: np.ndarray, rows: np.ndarray) -> None: ...
     def on_end(self, error: BaseException | None) -> None: ...

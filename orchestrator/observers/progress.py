@@ -1,4 +1,4 @@
-"""Progress of a run: the fraction of its span done, reported every 256 steps.
+"""Progress of a run: the fraction of its span done, reported with each block of steps.
 
 One observer for every place that shows progress; where it goes is the ``report``
 callback: :class:`TerminalBar` (a run on a terminal) or a study's per-variant bars.
@@ -13,13 +13,10 @@ import numpy as np
 
 from teleopmodels.timebase import to_seconds
 
-#: Steps between two reports (a power of two: the test is a bit mask).
-EVERY = 256
-
-
 class Progress:
-    """Calls ``report(fraction)`` at the start (0), every :data:`EVERY` steps, and at
-    the end (1 if the run reached its stop time); then ``done()`` if given."""
+    """Calls ``report(fraction)`` at the start (0), with every block of steps the loop
+    hands over (at least every half second), and at the end (1 if the run reached its
+    stop time); then ``done()`` if given."""
 
     needs = ()
 
@@ -27,17 +24,14 @@ class Progress:
                  done: Callable[[], None] | None = None) -> None:
         self._start, self._span = start, stop - start
         self._report, self._done = report, done
-        self._n = 0
         self._ticks = start
 
     def on_start(self, index: Mapping[str, int], ticks: int, values: np.ndarray) -> None:
         self._report(0.0)
 
-    def on_step(self, ticks: int, values: np.ndarray) -> None:
-        self._n += 1
-        if not self._n & (EVERY - 1):
-            self._report((ticks - self._start) / self._span)
-        self._ticks = ticks
+    def on_steps(self, ticks: np.ndarray, rows: np.ndarray) -> None:
+        self._ticks = int(ticks[-1])
+        self._report((self._ticks - self._start) / self._span)
 
     def on_end(self, error: BaseException | None) -> None:
         self._report(1.0 if error is None else (self._ticks - self._start) / self._span)

@@ -47,6 +47,10 @@ def matlab_name(name: str, taken: set[str]) -> str:
 _MAT_TYPES = {"Real": np.float64, "Integer": np.int32, "Enumeration": np.int32, "Boolean": np.bool_}
 
 
+#: The 116 bytes of descriptive text a MAT 5 file begins with (scipy writes the date).
+HEADER = b"MATLAB 5.0 MAT-file, written by teleop-cosim".ljust(116, b" ")
+
+
 class MatWriter:
     format = "mat"
     file_name = "timeseries.mat"
@@ -88,6 +92,8 @@ class MatWriter:
 
         with replacing(self.path) as tmp:
             savemat(tmp, content, long_field_names=True, do_compression=False, oned_as="column")
+            with open(tmp, "r+b") as f:  # scipy dates the header text: two runs would differ there
+                f.write(HEADER)
         self._columns, self._rows = None, Table()
 
 

@@ -10,7 +10,9 @@ every flushed block is a complete Parquet file of its own in
 ``timeseries.parquet.parts/`` (a dataset ``pyarrow.parquet.read_table`` and
 ``pandas.read_parquet`` read as one table): a run that is killed leaves every row up
 to its last flush there. On close (also after a failure or an interrupt) the parts
-become the row groups of ``timeseries.parquet`` and the folder is removed.
+become ``timeseries.parquet`` in row groups of :data:`ROW_GROUP` rows (not one per
+part: the parts end where the wall clock said to flush, and the same run must give
+the same bytes), and the folder is removed.
 """
 from __future__ import annotations
 
@@ -24,6 +26,10 @@ from teleopmodels.timebase import to_seconds
 
 from ..files import replacing
 from . import Column
+
+
+#: Rows per row group of the finished file.
+ROW_GROUP = 65536
 
 
 class ParquetWriter:
@@ -75,9 +81,17 @@ class ParquetWriter:
             return
         import pyarrow.parquet as pq
 
+        import pyarrow as pa
+
         with replacing(self.path) as tmp, pq.ParquetWriter(tmp, self._schema) as out:
+            rest = self._schema.empty_table()
             for k in range(self._count):
-                out.write_table(pq.read_table(self.parts / f"part-{k:06d}.parquet", schema=self._schema))
+                rest = pa.concat_tables([rest, pq.read_table(self.parts / f"part-{k:06d}.parquet", schema=self._schema)])
+                while rest.num_rows >= ROW_GROUP:
+                    out.write_table(rest.slice(0, ROW_GROUP))
+                    rest = rest.slice(ROW_GROUP)
+            if rest.num_rows or not self._count:
+                out.write_table(rest)
         shutil.rmtree(self.parts)
         self._schema = None
 

@@ -1,0 +1,135 @@
+"""``bench``: how fast a scenario runs, per loop, per FMU, and beside libcosim.
+
+Every figure is a wall time measured here, never a timed test. The runs of the
+loops compared (and libcosim's, when asked) are interleaved, so that each sees the
+same machine; the table gives medians and the ratios come from the same invocation.
+Nothing is written: the recording goes to memory.
+
+* ``stepping`` is the loop alone (the FMI calls, the loop, the observers' blocks), the
+  rest of a run's wall time is set-up (unzipping, instantiation, initialization) and
+  the end;
+* ``inside <instance>`` comes from one more, profiled run per loop (every FMI call
+  timed, which slows it: the Python loop by a timer around each call, the C loop by
+  ``clock_gettime``);
+* ``loop and observers per step`` comes from one *dry* run per loop: the same plan
+  with every FMI call replaced by a C function that does nothing (the FMUs are
+  instantiated and initialized, never stepped), so it is what the loop costs per
+  communication step with the recording into memory, the ctypes calls of the Python
+  loop included; its share is that time over the real run's stepping.
+* libcosim (``libcosimpy``, C++) runs the system exported as an SSP folder, in a
+  fresh process each time, fixed-step at the scenario's step; its time is that of
+  ``simulate_until`` (its set-up apart). libcosim steps Jacobi-like: compare it with
+  ``--coupling jacobi``.
+"""
+from __future__ import annotations
+
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from rich.table import Table
+
+from teleopmodels.timebase import to_seconds
+
+from . import loops, ssp
+from .run import simulate
+from .scenario import System
+
+_LIBCOSIM = """
+import sys, time
+from libcosimpy.CosimExecution import CosimExecution
+from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+log_output_level(CosimLogLevel.ERROR)
+t0 = time.perf_counter()
+ex = CosimExecution.from_ssp_file(sys.argv[1], step_size=int(sys.argv[2]))
+t1 = time.perf_counter()
+ok = ex.simulate_until(target_time=int(sys.argv[3]))
+t2 = time.perf_counter()
+print(t2 - t0, t2 - t1, ok)
+"""
+
+
+class BenchError(RuntimeError):
+    """A benchmark could not run (libcosim asked for and not importable, or failing)."""
+
+
+def _libcosim(folder: Path, system: System) -> tuple[float, float]:
+    """One libcosim run of the exported ``folder``: (wall time, stepping time) in s."""
+    ex = system.experiment
+    proc = subprocess.run([sys.executable, "-c", _LIBCOSIM, str(folder), str(ex.step), str(ex.stop)],
+                          capture_output=True, text=True)
+    words = proc.stdout.split()
+    if proc.returncode != 0 or len(words) != 3 or words[2] != "True":
+        raise BenchError(f"libcosim failed on {folder}:\n{proc.stdout[-2000:]}{proc.stderr[-2000:]}")
+    return float(words[0]), float(words[1])
+
+
+def bench(system: System, runs: int, names: list[str], libcosim: bool = False) -> tuple[Table, list[str]]:
+    """Time ``runs`` runs of ``system`` with each loop of ``names`` (and libcosim): the
+    table, and the lines of ratios to print under it."""
+    ex = system.experiment
+    span = to_seconds(ex.stop - ex.start)
+    if libcosim:
+        try:
+            import libcosimpy  # noqa: F401
+        except ImportError as exc:
+            raise BenchError(f"--libcosim needs libcosimpy (pip install libcosimpy): {exc}") from None
+    timed: dict[str, list] = {name: [] for name in names}
+    cosim: list[tuple[float, float]] = []
+    with tempfile.TemporaryDirectory(prefix="teleop_bench_") as tmp:
+        folder = ssp.export(system, Path(tmp) / "ssp") if libcosim else None
+        for _ in range(runs):
+            for name in names:
+                timed[name].append(simulate(system, loop=name)[0])
+            if folder is not None:
+                cosim.append(_libcosim(folder, system))
+    profiled = {name: simulate(system, profile=True, loop=name)[0] for name in names}
+    dry = {name: simulate(system, loop=name, dry=True)[0].loop_time for name in names}
+    steps = timed[names[0]][0].steps
+    table = Table(title=f"{system.file.name}: {span:g} s simulated, {steps} steps of "
+                        f"{to_seconds(ex.step) * 1e3:g} ms ({ex.coupling}), {runs} runs each")
+    table.add_column("figure")
+    for name in names:
+        table.add_column(f"{name} loop", justify="right")
+    if cosim:
+        table.add_column("libcosim", justify="right")
+    wall = {n: statistics.median(r.wall_time for r in timed[n]) for n in names}
+    stepping = {n: statistics.median(r.loop_time for r in timed[n]) for n in names}
+    inside = {n: sum(profiled[n].fmu_time.values()) for n in names}
+    peer = (statistics.median(w for w, _ in cosim), statistics.median(s for _, s in cosim)) if cosim else None
+
+    def row(label: str, ours, theirs: str = "") -> None:
+        table.add_row(label, *(ours(n) for n in names), *((theirs or "-",) if cosim else ()))
+
+    row("wall time, median (s)", lambda n: f"{wall[n]:.3f}", peer and f"{peer[0]:.3f}")
+    row("wall time, min / max (s)",
+        lambda n: f"{min(r.wall_time for r in timed[n]):.3f} / {max(r.wall_time for r in timed[n]):.3f}",
+        peer and f"{min(w for w, _ in cosim):.3f} / {max(w for w, _ in cosim):.3f}")
+    row("real-time factor (simulated / wall)", lambda n: f"{span / wall[n]:.2f}", peer and f"{span / peer[0]:.2f}")
+    row("stepping, median (s)", lambda n: f"{stepping[n]:.3f}", peer and f"{peer[1]:.3f}")
+    row("real-time factor of stepping", lambda n: f"{span / stepping[n]:.2f}", peer and f"{span / peer[1]:.2f}")
+    row("set-up and end, median (s)", lambda n: f"{wall[n] - stepping[n]:.3f}", peer and f"{peer[0] - peer[1]:.3f}")
+    for instance in profiled[names[0]].fmu_time:
+        row(f"inside {instance} (s, profiled)", lambda n: f"{profiled[n].fmu_time[instance]:.3f}")
+    row("inside all FMU calls (s, profiled)", lambda n: f"{inside[n]:.3f}")
+    row("loop and observers per step (us, dry run)", lambda n: f"{dry[n] / steps * 1e6:.2f}")
+    row("loop and observers, share of stepping", lambda n: f"{dry[n] / stepping[n]:.0%}")
+    notes = []
+    if len(names) == 2:
+        notes.append(f"native / python loop: {wall['python'] / wall['native']:.2f} times faster in wall time, "
+                     f"{stepping['python'] / stepping['native']:.2f} in stepping")
+    if peer:
+        best = min(names, key=lambda n: stepping[n])
+        notes.append(f"{best} loop / libcosim: {peer[1] / stepping[best]:.2f} times faster in stepping, "
+                     f"{peer[0] / wall[best]:.2f} in wall time")
+    return table, notes
+
+
+def loops_to_time(choice: str) -> list[str]:
+    """The loops ``--loop`` names: ``both`` is python and native (native only where it
+    can be built; the log says why not)."""
+    if choice != "both":
+        return [choice]
+    return ["python", "native"] if loops.choose("auto") == "native" else ["python"]

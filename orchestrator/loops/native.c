@@ -1,0 +1,250 @@
+/* The master's stepping loop in C: the same steps as orchestrator/loops/reference.py.
+ *
+ * Python builds the plan of one step (the operations of every stage, in order) once,
+ * from the same tuples the reference loop runs, and calls teleop_steps() for each block
+ * of communication points. The loop returns to Python when the block of rows is full,
+ * when its wall-time budget is spent (so that observers see rows at least that often),
+ * at the stop time, when asked to halt, or at the first FMI call whose status is worse
+ * than fmi2Warning (Python then names the instance, the call and the time).
+ *
+ * Every floating-point value is computed as the reference loop computes it: a tick count
+ * becomes seconds by one division (ticks < 2^53, so Python's int / int rounds the same),
+ * and an announced event time becomes a tick by the exact rule of
+ * teleopmodels.timebase.ticks_at_or_after, in 128-bit integers.
+ */
+#define _POSIX_C_SOURCE 199309L /* clock_gettime */
+#include <math.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+#include <time.h>
+
+#define TICKS_PER_SECOND 1000000000LL
+#define FMI2_WARNING 1
+
+typedef int (*Transfer)(void *component, const unsigned *vr, size_t n, void *values);
+typedef int (*DoStep)(void *component, double t, double h, int no_set_prior_state);
+
+enum { OP_FILL, OP_CAST_IN, OP_SET, OP_STEP, OP_GET, OP_CAST_OUT };
+
+/* One operation of a step; the layout matches orchestrator/loops/native.py. */
+typedef struct {
+    int32_t kind;     /* OP_* */
+    int32_t slave;    /* the instance's index: errors and the profile */
+    void *fn;         /* SET, GET: the fmi2Set / fmi2Get function; STEP: fmi2DoStep */
+    void *component;  /* SET, GET, STEP */
+    const unsigned *vr;
+    size_t n;         /* values moved */
+    void *target;     /* FILL, CAST_OUT: double *; CAST_IN: int32_t *; SET, GET: the call's buffer */
+    const void *source; /* FILL: intptr_t indices into values; CAST_IN: double *; CAST_OUT: int32_t * */
+} Op;
+
+typedef struct {
+    /* the experiment, in ticks */
+    int64_t start, stop, step, min_step;
+    /* the value vector, and the entries of the next_event_time outputs (none: no events) */
+    double *values;
+    int64_t n_values;
+    const intptr_t *events;
+    int64_t n_events;
+    const Op *ops;
+    int64_t n_ops;
+    /* set (to non-zero) from Python to end after the step in progress */
+    volatile int32_t *halt;
+    /* seconds spent in each instance's FMI calls, or NULL (not profiled) */
+    double *profile;
+    /* the state: the tick reached, the steps taken */
+    int64_t ticks, steps;
+    /* the failed call: its operation, status and the time it names (s); the step's length (s) */
+    int64_t failed_op;
+    int32_t status;
+    double failed_time, failed_h;
+} Loop;
+
+enum { GOING = 0, STOPPED = 1, HALTED = 2, FAILED = 3 };
+
+static double seconds_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* teleopmodels.timebase.ticks_at_or_after: the first tick at or after `seconds`, or the
+ * nearest tick when it is within 1/1000 tick of it. 0 when `seconds` is not finite.
+ * Beyond +-2^62 ticks the answer saturates (past any stop time). */
+static int at_or_after(double seconds, int64_t *out)
+{
+    const int64_t far = (int64_t)1 << 62;
+    if (!isfinite(seconds))
+        return 0;
+    double a = fabs(seconds);
+    int e;
+    int64_t mantissa = (int64_t)ldexp(frexp(a, &e), 53); /* a = mantissa 2^(e - 53), exactly */
+    e -= 53;
+    __int128 n = (__int128)mantissa * TICKS_PER_SECOND;  /* the exact ticks: n 2^e */
+    __int128 whole, rest, unit;
+    int64_t result;
+    if (mantissa == 0) {
+        result = 0;
+    } else if (e >= 0) {
+        result = (e > 40 || (n << e) > far) ? far : (int64_t)(n << e);
+    } else if (-e > 100) { /* below 2^-17 ticks: the nearest tick, 0 */
+        result = 0;
+    } else {
+        unit = (__int128)1 << -e;
+        whole = n >> -e;
+        rest = n - (whole << -e);                     /* exact = whole + rest / unit */
+        __int128 nearest = whole + (2 * rest > unit || (2 * rest == unit && (whole & 1)));
+        __int128 off = rest - (nearest - whole) * unit; /* (exact - nearest) * unit */
+        if (off < 0)
+            off = -off;
+        if (1000 * off <= unit)
+            whole = nearest;                          /* within 1/1000 tick: that tick */
+        else if (seconds > 0 && rest != 0)
+            whole += 1;                               /* the ceiling (of -a: -floor(a)) */
+        result = whole > far ? far : (int64_t)whole;
+    }
+    *out = seconds < 0 ? -result : result;
+    return 1;
+}
+
+static int fail(Loop *L, int64_t op, int status, double t, double h)
+{
+    L->failed_op = op;
+    L->status = status;
+    L->failed_time = t;
+    L->failed_h = h;
+    return FAILED;
+}
+
+/* One communication step from L->ticks to `next`; GOING, or FAILED. */
+static int one_step(Loop *L, int64_t next)
+{
+    const double t = (double)L->ticks / (double)TICKS_PER_SECOND;
+    const double h = (double)(next - L->ticks) / (double)TICKS_PER_SECOND;
+    double *values = L->values;
+    for (int64_t k = 0; k < L->n_ops; ++k) {
+        const Op *op = &L->ops[k];
+        double t0 = L->profile ? seconds_now() : 0.0;
+        int status = 0;
+        switch (op->kind) {
+        case OP_FILL: {
+            double *dst = (double *)op->target;
+            const intptr_t *idx = (const intptr_t *)op->source;
+            for (size_t i = 0; i < op->n; ++i)
+                dst[i] = values[idx[i]];
+            continue;
+        }
+        case OP_CAST_IN: {
+            int32_t *dst = (int32_t *)op->target;
+            const double *src = (const double *)op->source;
+            for (size_t i = 0; i < op->n; ++i)
+                dst[i] = (int32_t)src[i];
+            continue;
+        }
+        case OP_CAST_OUT: {
+            double *dst = (double *)op->target;
+            const int32_t *src = (const int32_t *)op->source;
+            for (size_t i = 0; i < op->n; ++i)
+                dst[i] = (double)src[i];
+            continue;
+        }
+        case OP_SET:
+            status = ((Transfer)op->fn)(op->component, op->vr, op->n, op->target);
+            if (status > FMI2_WARNING)
+                return fail(L, k, status, t, h);
+            break;
+        case OP_STEP:
+            status = ((DoStep)op->fn)(op->component, t, h, 1);
+            if (status > FMI2_WARNING)
+                return fail(L, k, status, t, h);
+            break;
+        case OP_GET:
+            status = ((Transfer)op->fn)(op->component, op->vr, op->n, op->target);
+            if (status > FMI2_WARNING)
+                return fail(L, k, status, t + h, h);
+            break;
+        }
+        if (L->profile)
+            L->profile[op->slave] += seconds_now() - t0;
+    }
+    return GOING;
+}
+
+/* The next communication point after L->ticks: the nominal grid, or the first announced
+ * event before it, at least min_step on (unless that passes the stop time). */
+static int64_t next_point(const Loop *L)
+{
+    int64_t next = L->start + ((L->ticks - L->start) / L->step + 1) * L->step;
+    if (next > L->stop)
+        next = L->stop;
+    if (L->n_events) {
+        double ev = L->values[L->events[0]];
+        for (int64_t i = 1; i < L->n_events; ++i) { /* Python's min(): the first NaN wins */
+            double v = L->values[L->events[i]];
+            if (v < ev)
+                ev = v;
+        }
+        int64_t tick;
+        if (at_or_after(ev, &tick) && L->ticks < tick && tick < next)
+            next = tick;
+    }
+    if (next - L->ticks < L->min_step && next != L->stop)
+        next = L->ticks + L->min_step < L->stop ? L->ticks + L->min_step : L->stop;
+    return next;
+}
+
+/* Steps until `max_rows` communication points are done, `budget` seconds of wall time
+ * have passed (read every 64 steps), the stop time, a halt or a failure. After each
+ * step, its tick and the value vector are row r of `ticks` and `rows` (max_rows x
+ * n_values). Returns GOING, STOPPED, HALTED or FAILED; *done is the rows written. */
+int teleop_steps(Loop *L, int64_t *ticks, double *rows, int64_t max_rows, double budget, int64_t *done)
+{
+    const double deadline = seconds_now() + budget;
+    const size_t width = (size_t)L->n_values * sizeof(double);
+    int64_t r = 0;
+    int state = GOING;
+    while (r < max_rows) {
+        if (L->ticks >= L->stop) {
+            state = STOPPED;
+            break;
+        }
+        if (*L->halt) {
+            state = HALTED;
+            break;
+        }
+        int64_t next = next_point(L);
+        if (one_step(L, next) == FAILED) {
+            state = FAILED;
+            break;
+        }
+        L->ticks = next;
+        L->steps += 1;
+        ticks[r] = next;
+        memcpy(rows + (size_t)r * (size_t)L->n_values, L->values, width);
+        r += 1;
+        if (!(r & 63) && seconds_now() >= deadline)
+            break;
+    }
+    if (state == GOING && L->ticks >= L->stop)
+        state = STOPPED;
+    *done = r;
+    return state;
+}
+
+/* ticks_at_or_after, for the tests. */
+int teleop_at_or_after(double seconds, int64_t *out) { return at_or_after(seconds, out); }
+
+/* FMI calls that do nothing: `bench` steps a plan on them to measure a loop's own cost. */
+int teleop_noop_transfer(void *component, const unsigned *vr, size_t n, void *values)
+{
+    (void)component; (void)vr; (void)n; (void)values;
+    return 0;
+}
+
+int teleop_noop_step(void *component, double t, double h, int no_set_prior_state)
+{
+    (void)component; (void)t; (void)h; (void)no_set_prior_state;
+    return 0;
+}

@@ -1,0 +1,180 @@
+"""The native stepping loop: ``native.c``, driven from here (see :mod:`orchestrator.loops`).
+
+The plan's calls become a table of operations (:class:`_Op`, the C ``Op``): each
+fill, cast, set, step and get with the address of its FMI function, its component,
+value references and buffers, exactly the arguments the reference loop passes. The C
+loop runs whole blocks of steps on it and returns with the rows, or at the first
+call that failed, which is then raised here as the reference loop raises it.
+
+The library is compiled on first use into ``build/native/`` (rebuilt when
+``native.c`` or the compiler flags change; written atomically, so concurrent
+processes can build it at once).
+"""
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import tempfile
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from . import BLOCK, HANDOVER_SECONDS, Block, Stepping
+from .reference import step_failed
+
+SOURCE = Path(__file__).with_name("native.c")
+FOLDER = Path(__file__).resolve().parent.parent.parent / "build" / "native"
+#: The C loop's operation kinds (``enum`` in native.c).
+FILL, CAST_IN, SET, STEP, GET, CAST_OUT = range(6)
+#: What ``teleop_steps`` returns.
+GOING, STOPPED, HALTED, FAILED = range(4)
+
+
+class _Op(ctypes.Structure):
+    _fields_ = [("kind", ctypes.c_int32), ("slave", ctypes.c_int32), ("fn", ctypes.c_void_p),
+                ("component", ctypes.c_void_p), ("vr", ctypes.c_void_p), ("n", ctypes.c_size_t),
+                ("target", ctypes.c_void_p), ("source", ctypes.c_void_p)]
+
+
+class _Loop(ctypes.Structure):
+    _fields_ = [("start", ctypes.c_int64), ("stop", ctypes.c_int64), ("step", ctypes.c_int64),
+                ("min_step", ctypes.c_int64), ("values", ctypes.c_void_p), ("n_values", ctypes.c_int64),
+                ("events", ctypes.c_void_p), ("n_events", ctypes.c_int64), ("ops", ctypes.c_void_p),
+                ("n_ops", ctypes.c_int64), ("halt", ctypes.c_void_p), ("profile", ctypes.c_void_p),
+                ("ticks", ctypes.c_int64), ("steps", ctypes.c_int64), ("failed_op", ctypes.c_int64),
+                ("status", ctypes.c_int32), ("failed_time", ctypes.c_double), ("failed_h", ctypes.c_double)]
+
+
+def _digest() -> str:
+    from .. import packaging  # the compiler flags live there
+
+    h = hashlib.sha256(SOURCE.read_bytes())
+    h.update(Path(packaging.__file__).read_bytes())
+    return h.hexdigest()[:16]
+
+
+def library_path() -> Path:
+    """Where the library of the current ``native.c`` is (or will be) built."""
+    return FOLDER / f"teleop_loop_{_digest()}.so"
+
+
+@lru_cache(maxsize=None)
+def _library() -> ctypes.CDLL:
+    """The loaded library, compiled first if it is not built yet
+    (:class:`~orchestrator.packaging.CompileError` when it cannot be)."""
+    from ..packaging import compile_shared
+
+    path = library_path()
+    if not path.is_file():
+        FOLDER.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=".teleop_loop_", suffix=".so", dir=FOLDER)
+        os.close(fd)
+        try:
+            compile_shared(SOURCE, Path(tmp), [])
+            os.replace(tmp, path)
+        finally:
+            Path(tmp).unlink(missing_ok=True)
+    lib = ctypes.CDLL(str(path))
+    lib.teleop_steps.argtypes = [ctypes.POINTER(_Loop), ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int64,
+                                 ctypes.c_double, ctypes.POINTER(ctypes.c_int64)]
+    lib.teleop_steps.restype = ctypes.c_int
+    lib.teleop_at_or_after.argtypes = [ctypes.c_double, ctypes.POINTER(ctypes.c_int64)]
+    lib.teleop_at_or_after.restype = ctypes.c_int
+    lib.teleop_noop_transfer.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p]
+    lib.teleop_noop_step.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int]
+    return lib
+
+
+def unavailable() -> str | None:
+    """Why the native loop cannot run here (no compiler, a failed compile), or ``None``."""
+    from ..packaging import CompileError
+
+    try:
+        _library()
+    except (CompileError, OSError) as exc:
+        return str(exc)
+    return None
+
+
+def at_or_after(seconds: float) -> int | None:
+    """The C loop's :func:`~teleopmodels.timebase.ticks_at_or_after` (for the tests)."""
+    out = ctypes.c_int64()
+    return out.value if _library().teleop_at_or_after(seconds, ctypes.byref(out)) else None
+
+
+def no_ops() -> tuple | None:
+    """C functions shaped like ``fmi2SetReal`` (any transfer) and ``fmi2DoStep`` that do
+    nothing and return fmi2OK, or ``None`` without the library."""
+    if unavailable() is not None:
+        return None
+    lib = _library()
+    return lib.teleop_noop_transfer, lib.teleop_noop_step
+
+
+def _address(pointer) -> int:
+    return ctypes.cast(pointer, ctypes.c_void_p).value
+
+
+def _ops(plan) -> tuple[ctypes.Array, list[tuple], list[str]]:
+    """The operation table of ``plan``; per operation, what a failure of it raises
+    (``(kind, slave, call name)``); and the instance names by slave index."""
+    ops, who, names = [], [], []
+
+    def index(slave) -> int:
+        if slave.name not in names:
+            names.append(slave.name)
+        return names.index(slave.name)
+
+    for _, fills, casts_in, sets, steps, gets, casts_out in plan:
+        for buf, idx in fills:
+            ops.append(_Op(FILL, -1, None, None, None, len(idx), buf.ctypes.data, idx.ctypes.data))
+            who.append((FILL, None, ""))
+        for dst, src in casts_in:
+            ops.append(_Op(CAST_IN, -1, None, None, None, len(dst), dst.ctypes.data, src.ctypes.data))
+            who.append((CAST_IN, None, ""))
+        for kind, calls in ((SET, sets), (STEP, None), (GET, gets)):
+            if kind == STEP:
+                for fn, comp, slave in steps:
+                    ops.append(_Op(STEP, index(slave), _address(fn), comp, None, 0, None, None))
+                    who.append((STEP, slave, "fmi2DoStep"))
+                continue
+            for fn, (comp, vr, n, buf), name, slave in calls:
+                ops.append(_Op(kind, index(slave), _address(fn), comp, ctypes.addressof(vr), n, _address(buf), None))
+                who.append((kind, slave, name))
+        for dst, src in casts_out:
+            ops.append(_Op(CAST_OUT, -1, None, None, None, len(dst), dst.ctypes.data, src.ctypes.data))
+            who.append((CAST_OUT, None, ""))
+    return (_Op * len(ops))(*ops), who, names
+
+
+def run(plan, values: np.ndarray, s: Stepping, block: Block, profile: dict | None) -> None:
+    """Step ``plan`` in C from ``s.ticks`` (see the module doc); ``profile`` gathers the
+    seconds inside each instance's FMI calls when given."""
+    lib = _library()
+    ops, who, names = _ops(plan)
+    events = np.array(s.events, dtype=np.intp)
+    spent = (ctypes.c_double * max(len(names), 1))() if profile is not None else None
+    loop = _Loop(start=s.start, stop=s.stop, step=s.step, min_step=s.min_step, values=values.ctypes.data,
+                 n_values=len(values), events=events.ctypes.data, n_events=len(events), ops=ctypes.addressof(ops),
+                 n_ops=len(ops), halt=ctypes.addressof(s.halt), profile=ctypes.addressof(spent) if spent else None,
+                 ticks=s.ticks, steps=s.steps)
+    done = ctypes.c_int64()
+    rows, ticks = block.rows.ctypes.data, block.ticks.ctypes.data
+    try:
+        while True:
+            state = lib.teleop_steps(ctypes.byref(loop), ticks, rows, BLOCK, HANDOVER_SECONDS, ctypes.byref(done))
+            s.ticks, s.steps = loop.ticks, loop.steps
+            block.deliver(done.value)
+            if state == FAILED:
+                kind, slave, name = who[loop.failed_op]
+                if kind == STEP:
+                    step_failed(slave, loop.status, loop.failed_time, loop.failed_h)
+                slave.fail(name, loop.status, loop.failed_time)
+            if state != GOING:
+                return
+    finally:
+        if spent is not None:
+            for k, name in enumerate(names):
+                profile[name] = profile.get(name, 0.0) + spent[k]
