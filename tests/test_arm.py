@@ -103,3 +103,31 @@ def test_inertia_is_spd_and_mdot_minus_2c_is_skew():
             c11, c12, c21, c22 = coriolis(z, q2, dq1, dq2)
             N = np.array([[d11, d12], [d12, d22]]) - 2 * np.array([[c11, c12], [c21, c22]])
             np.testing.assert_allclose(N + N.T, 0.0, atol=1e-7)
+
+
+def test_the_written_out_acceleration_is_the_plain_functions_to_the_bit():
+    # _accel writes inertia, coriolis, gravity, jacobian and sign out for speed; the
+    # composition of the documented functions, term by term, must give the same bits
+    import random
+    from teleopmodels.arm import _accel, coriolis, effective_z, gravity, inertia, jacobian, sign
+
+    def composed(p, zs, q1, q2, dq1, dq2, tau, force):
+        zm, zc, zg = zs
+        m11, m12, m22 = inertia(zm, q2)
+        c11, c12, c21, _ = coriolis(zc, q2, dq1, dq2)
+        g1, g2 = gravity(zg, p.g, q1, q2)
+        j11, j12, j21, j22 = jacobian(p.l1, p.l2, q1, q2)
+        r1 = (tau[0] + j11 * force[0] + j21 * force[1] - c11 * dq1 - c12 * dq2 - g1
+              - p.fv[0] * dq1 - p.fc[0] * sign(dq1))
+        r2 = tau[1] + j12 * force[0] + j22 * force[1] - c21 * dq1 - g2 - p.fv[1] * dq2 - p.fc[1] * sign(dq2)
+        det = m11 * m22 - m12 * m12
+        return ((m22 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det)
+
+    rng = random.Random(1)
+    for mode in (UNCERTAINTY_NONE, UNCERTAINTY_ADDITIVE, UNCERTAINTY_LITERAL):
+        p = ArmParams(uncertainty=mode, fv=(0.3, 0.25), fc=(0.2, 0.15))
+        for _ in range(5000):
+            zs = effective_z(p, p.z_true, rng.uniform(0, 30))
+            state = [rng.choice([0.0, -0.0, rng.uniform(-4, 4)]) for _ in range(4)]
+            tau, force = (rng.uniform(-60, 60), rng.uniform(-60, 60)), (rng.uniform(-40, 40), rng.uniform(-40, 40))
+            assert _accel(p, zs, *state, tau, force) == composed(p, zs, *state, tau, force)

@@ -78,3 +78,44 @@ def test_dead_zone_freezes_omega_hat_inside_mu(fmus):
                    st.integral, st.est.W, st.est.omega)
     st.advance(k, out, 1e-3)
     assert st.est.omega == 1e-3 * k.reach.xi * np.hypot(*out.s) > 0
+
+
+def test_the_written_out_sliding_torque_is_the_plain_functions_to_the_bit():
+    # sliding_torque writes the nominal model out and the RBF layer precomputes its
+    # centre terms, for speed; the plain functions, term by term, give the same bits
+    import random
+    from math import exp
+    from teleopmodels.arm import coriolis, gravity, inertia
+    from teleopmodels.sliding import ReachingGains, norm2, sig, sliding_torque
+
+    def composed(k, centres, inv_2b2, q, dq, a, v, s, W, omega):
+        m11, m12, m22 = inertia(k.z_nom, q[1])
+        c11, c12, c21, c22 = coriolis(k.z_nom, q[1], dq[0], dq[1])
+        g1, g2 = gravity(k.z_nom, k.g, q[0], q[1])
+        t1 = m11 * a[0] + m12 * a[1] + c11 * v[0] + c12 * v[1] + g1
+        t2 = m12 * a[0] + m22 * a[1] + c21 * v[0] + c22 * v[1] + g2
+        t1 -= k.K1[0] * s[0] + k.K2[0] * sig(s[0], k.sigma)
+        t2 -= k.K1[1] * s[1] + k.K2[1] * sig(s[1], k.sigma)
+        x = (q[0], q[1], dq[0], dq[1])
+        s1, s2 = 0.0, 0.0
+        for xi in x:
+            s1, s2 = s1 + xi, s2 + xi * xi
+        phi = [exp(-(s2 - 2.0 * c * s1 + len(x) * c * c) * inv_2b2) for c in centres]
+        for pj, wj in zip(phi, W):
+            t1, t2 = t1 - wj[0] * pj, t2 - wj[1] * pj
+        den = norm2(*s) + k.delta
+        if den > k.s_eps:
+            t1, t2 = t1 - (omega + k.eta) / den * s[0], t2 - (omega + k.eta) / den * s[1]
+        return (t1, t2), phi
+
+    rng = random.Random(2)
+    for delta in (0.0, 0.02):
+        k, net = ReachingGains(delta=delta), RbfNetwork(5, -1.0, 0.4, 3.0)
+        for _ in range(3000):
+            def pair():
+                return rng.choice([0.0, rng.uniform(-2, 2)]), rng.uniform(-2, 2)
+            q, dq, a, v, s = pair(), pair(), pair(), pair(), pair()
+            W = [[rng.uniform(-1, 1), rng.uniform(-1, 1)] for _ in range(5)]
+            omega = rng.uniform(0, 3)
+            assert sliding_torque(k, net, q, dq, a, v, s, W, omega) == composed(k, net.centres, net.inv_2b2, q, dq, a,
+                                                                                   v, s, W, omega)

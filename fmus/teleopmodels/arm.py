@@ -138,16 +138,24 @@ def _combine(base: Z, k: float, zn: Z) -> Z:
 
 def _accel(p: ArmParams, zs: Tuple[Z, Z, Z], q1: float, q2: float, dq1: float, dq2: float,
            tau: Vec2, force: Vec2) -> Vec2:
+    # inertia, coriolis, gravity, jacobian and sign written out, term by term in their
+    # order (the same bits: tests/test_arm.py checks it against them), since this runs
+    # five times per step and a Python call costs more than its arithmetic here
     zm, zc, zg = zs
-    m11, m12, m22 = inertia(zm, q2)
-    c11, c12, c21, _ = coriolis(zc, q2, dq1, dq2)
-    g1, g2 = gravity(zg, p.g, q1, q2)
-    j11, j12, j21, j22 = jacobian(p.l1, p.l2, q1, q2)
+    c2 = zm[2] * cos(q2)
+    m11, m12, m22 = zm[0] + zm[1] + 2.0 * c2, zm[1] + c2, zm[1]
+    h = zc[2] * sin(q2)
+    g = p.g
+    s1, c1, q12 = sin(q1), cos(q1), q1 + q2
+    s12, c12 = sin(q12), cos(q12)
+    g12 = zg[4] * g * c12
+    l1, l2 = p.l1, p.l2
     fv, fc = p.fv, p.fc
-    r1 = (tau[0] + j11 * force[0] + j21 * force[1] - c11 * dq1 - c12 * dq2 - g1
-          - fv[0] * dq1 - fc[0] * sign(dq1))
-    r2 = (tau[1] + j12 * force[0] + j22 * force[1] - c21 * dq1 - g2
-          - fv[1] * dq2 - fc[1] * sign(dq2))
+    r1 = (tau[0] + (-l1 * s1 - l2 * s12) * force[0] + (l1 * c1 + l2 * c12) * force[1] - -h * dq2 * dq1
+          - -h * (dq1 + dq2) * dq2 - (zg[3] * g * c1 + g12)
+          - fv[0] * dq1 - fc[0] * (copysign(1.0, dq1) if dq1 != 0.0 else 0.0))
+    r2 = (tau[1] + -l2 * s12 * force[0] + l2 * c12 * force[1] - h * dq1 * dq1 - g12
+          - fv[1] * dq2 - fc[1] * (copysign(1.0, dq2) if dq2 != 0.0 else 0.0))
     det = m11 * m22 - m12 * m12
     return ((m22 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det)
 

@@ -79,7 +79,7 @@ class SampleHistory:
         t0 = times[i - 1]
         w = (t - t0) / (times[i] - t0)
         a, b = self.values[i - 1], self.values[i]
-        return tuple(x + w * (y - x) for x, y in zip(a, b))
+        return tuple([x + w * (y - x) for x, y in zip(a, b)])  # a list is built faster than a generator runs
 
     def forget_before(self, t: float) -> None:
         """Drop samples that no query at or after time t can need (keeps one before t)."""

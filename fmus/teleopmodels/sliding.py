@@ -20,10 +20,10 @@ derivatives, a law:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from math import copysign, exp, sqrt
+from math import copysign, cos, exp, sin, sqrt
 from typing import List, Sequence, Tuple
 
-from .arm import Vec2, Z, coriolis, gravity, inertia
+from .arm import Vec2, Z
 
 
 def sig(x: float, r: float) -> float:
@@ -49,14 +49,23 @@ class RbfNetwork:
             raise ValueError(f"RBF network needs nodes >= 1 and b > 0 (got {nodes}, {b})")
         self.centres: Tuple[float, ...] = tuple(c0 + j * dc for j in range(nodes))
         self.inv_2b2 = 1.0 / (2.0 * b * b)
+        self._terms: dict[int, Tuple[Tuple[float, float], ...]] = {}
 
     def __call__(self, x: Sequence[float]) -> List[float]:
         # Every centre is the same in all dimensions, so
-        # ||x - c||^2 = sum x_i^2 - 2 c sum x_i + n c^2: two sums serve all nodes.
-        s1 = sum(x)
-        s2 = sum(xi * xi for xi in x)
-        n, k = len(x), self.inv_2b2
-        return [exp(-(s2 - 2.0 * c * s1 + n * c * c) * k) for c in self.centres]
+        # ||x - c||^2 = sum x_i^2 - 2 c sum x_i + n c^2: two sums serve all nodes, and
+        # (2 c, n c^2) are computed once per input size. The sums run left to right from
+        # 0.0 (not with sum(), which Python 3.12 made compensated: the C twin adds plainly).
+        s1 = s2 = 0.0
+        for xi in x:
+            s1 += xi
+            s2 += xi * xi
+        n = len(x)
+        terms = self._terms.get(n)
+        if terms is None:
+            terms = self._terms[n] = tuple((2.0 * c, n * c * c) for c in self.centres)
+        k = self.inv_2b2
+        return [exp(-(s2 - tc * s1 + nc2) * k) for tc, nc2 in terms]
 
 
 @dataclass(frozen=True)
@@ -107,12 +116,16 @@ def sliding_torque(k: ReachingGains, net: RbfNetwork, q: Vec2, dq: Vec2, a: Vec2
                    s: Vec2, W: List[List[float]], omega: float) -> Tuple[Vec2, List[float]]:
     """``tau = M0 a + C0 v + G0 - K1 s - K2 sig(s)^sigma - W^T phi - (omega + eta) s / (||s|| + delta)``
     (N m), with ``phi`` the RBF layer at ``[q; q']``; returns ``(tau, phi)``."""
-    m11, m12, m22 = inertia(k.z_nom, q[1])
-    c11, c12, c21, c22 = coriolis(k.z_nom, q[1], dq[0], dq[1])
-    g1, g2 = gravity(k.z_nom, k.g, q[0], q[1])
+    # inertia, coriolis and gravity of teleopmodels.arm written out, term by term in
+    # their order (the same bits: tests/test_ntsm.py checks it against them)
+    z, g = k.z_nom, k.g
+    c2 = z[2] * cos(q[1])
+    m11, m12, m22 = z[0] + z[1] + 2.0 * c2, z[1] + c2, z[1]
+    h = z[2] * sin(q[1])
+    g12 = z[4] * g * cos(q[0] + q[1])
     s1, s2 = s
-    t1 = m11 * a[0] + m12 * a[1] + c11 * v[0] + c12 * v[1] + g1
-    t2 = m12 * a[0] + m22 * a[1] + c21 * v[0] + c22 * v[1] + g2
+    t1 = m11 * a[0] + m12 * a[1] + -h * dq[1] * v[0] + -h * (dq[0] + dq[1]) * v[1] + (z[3] * g * cos(q[0]) + g12)
+    t2 = m12 * a[0] + m22 * a[1] + h * dq[0] * v[0] + 0.0 * v[1] + g12
     t1 -= k.K1[0] * s1 + k.K2[0] * sig(s1, k.sigma)
     t2 -= k.K1[1] * s2 + k.K2[1] * sig(s2, k.sigma)
     phi = net((q[0], q[1], dq[0], dq[1]))
@@ -147,5 +160,8 @@ class Estimates:
             self.omega += h * k.xi * ns
 
     def w_norm(self) -> float:
-        """Frobenius norm of W_hat."""
-        return sqrt(sum(a * a + b * b for a, b in self.W))
+        """Frobenius norm of W_hat (summed left to right, as the C twin does)."""
+        total = 0.0
+        for a, b in self.W:
+            total += a * a + b * b
+        return sqrt(total)
