@@ -99,7 +99,8 @@ def _parser() -> argparse.ArgumentParser:
     tr.add_argument("--seed", type=int, default=2026, help="random seed (default 2026, the bundled trace's)")
     tr.add_argument("--duration", type=_positive(float), default=30.0, help="length (s, default 30)")
     tr.add_argument("--period", type=_positive(float), default=0.001, help="time between packets (s, default 0.001)")
-    b = sub.add_parser("build", help="build the project's FMUs into build/fmus/ (only stale ones unless --force)")
+    b = sub.add_parser("build", help="build the project's FMUs into build/fmus/ and the native loop into build/native/ "
+                                     "(only stale ones unless --force)")
     b.add_argument("models", nargs="*", choices=[[]] + list(build.MODELS), help="models to build (default all)")
     b.add_argument("--force", action="store_true", help="rebuild even if up to date")
     bench = sub.add_parser("bench", help="time repeated runs of a scenario (nothing written)")
@@ -118,6 +119,16 @@ def _bench(args, console: Console) -> None:
     console.print(table)
     for line in notes:
         console.print(line)
+
+
+def _build_native_loop(force: bool, console: Console) -> None:
+    from .loops import native
+    from .packaging import CompileError
+
+    try:
+        console.print(f"native loop: {escape(str(native.ensure_built(force)))}")
+    except CompileError as exc:  # not an error: runs step in Python
+        console.print(f"native loop not built (runs will step in Python): {escape(str(exc).splitlines()[0])}")
 
 
 class StudyFailed(RuntimeError):
@@ -180,6 +191,8 @@ def _command(args: argparse.Namespace, console: Console) -> int:
         if args.command == "build":
             built = build.ensure_built(args.models or None, force=args.force)
             console.print(f"built: {', '.join(built)}" if built else "all FMUs up to date")
+            if not args.models:  # everything: the native stepping loop too
+                _build_native_loop(args.force, console)
         elif args.command == "run":
             system = load_system(args.scenario, args.stop, args.step, args.coupling, args.record_interval, args.format)
             out = _out_folder(args.out, args.scenario)

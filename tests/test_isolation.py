@@ -36,7 +36,7 @@ def _unit(files: dict[str, bytes], base: str) -> str:
 
 
 def _double_gravity(source: str) -> str:
-    changed = source.replace("return (z[3] * g * cos(q1) + g12, g12)", "return (2 * z[3] * g * cos(q1) + g12, g12)")
+    changed = source.replace("    g = p.g\n", "    g = 2.0 * p.g\n")  # the gravity of the arm's dynamics
     assert changed != source
     return changed
 

@@ -224,3 +224,22 @@ def test_the_native_paper_scenario_is_the_paper_scenario_to_the_bit(tmp_path, fm
     assert runs["paper"] == runs["paper_native"]
     fmu_names = {i.fmu.stem for i in load_system(SCENARIOS / "paper_native.json").instances.values()}
     assert fmu_names == {"TwoLinkArmC", "NtsmControllerC", "DelayChannelC", "OperatorC", "EnvironmentC"}
+
+
+def test_the_build_command_builds_the_loop_or_says_why_not(tmp_path, monkeypatch):
+    import io
+    from rich.console import Console
+    from orchestrator.cli import _build_native_loop
+    monkeypatch.setattr(native, "FOLDER", tmp_path / "native")
+    native._library.cache_clear()
+    try:
+        said = io.StringIO()
+        _build_native_loop(False, Console(file=said, width=400))
+        assert native.library_path().is_file() and str(native.library_path()) in said.getvalue()
+        monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
+        said = io.StringIO()
+        _build_native_loop(True, Console(file=said, width=400))  # --force: compiled again, which fails here
+        assert "native loop not built (runs will step in Python)" in said.getvalue()
+        assert not native.library_path().exists()
+    finally:
+        native._library.cache_clear()

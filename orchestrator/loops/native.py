@@ -87,6 +87,16 @@ def _library() -> ctypes.CDLL:
     return lib
 
 
+def ensure_built(force: bool = False) -> Path:
+    """Compile the library if it is missing (or, with ``force``, again) and load it; its
+    path (:class:`~orchestrator.packaging.CompileError` when it cannot be built)."""
+    if force:
+        library_path().unlink(missing_ok=True)
+        _library.cache_clear()
+    _library()
+    return library_path()
+
+
 def unavailable() -> str | None:
     """Why the native loop cannot run here (no compiler, a failed compile), or ``None``."""
     from ..packaging import CompileError
