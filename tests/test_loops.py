@@ -204,15 +204,22 @@ def test_a_run_without_a_compiler_steps_in_python(tmp_path, monkeypatch, fmus):
 
 
 def test_bench_times_both_loops_and_libcosim_side_by_side(fmus):
+    try:
+        import libcosimpy  # noqa: F401
+        peer = ["--libcosim"]
+    except ImportError:  # the interop extra is missing: the loops alone
+        peer = []
     proc = subprocess.run([sys.executable, "-m", "orchestrator", "bench", str(SCENARIOS / "paper_native.json"),
-                           "--stop", "0.1", "--runs", "1", "--coupling", "jacobi", "--libcosim"],
+                           "--stop", "0.1", "--runs", "1", "--coupling", "jacobi", *peer],
                           cwd=PROJECT, capture_output=True, text=True, timeout=300, env={**os.environ, "COLUMNS": "200"})
     assert proc.returncode == 0, proc.stderr
     out = proc.stdout
-    assert "python loop" in out and "native loop" in out and "libcosim" in out, out
+    assert "python loop" in out and "native loop" in out, out
     for row in ("real-time factor of stepping", "inside master_ctrl", "loop and observers per step"):
         assert row in out
-    assert "native / python loop:" in out and "native loop / libcosim:" in out
+    assert "native / python loop:" in out
+    if peer:
+        assert "libcosim" in out and "native loop / libcosim:" in out
 
 
 def test_the_native_paper_scenario_is_the_paper_scenario_to_the_bit(tmp_path, fmus):
