@@ -21,7 +21,7 @@ from typing import Iterator, Sequence
 
 from teleopmodels.timebase import to_seconds
 
-from . import build, provenance, ssp
+from . import build, loops, provenance, ssp
 from .algorithm import MasterAlgorithm, RunInterrupted, RunStats
 from .analysis import figures
 from .analysis.metrics import MetricsObserver
@@ -175,6 +175,7 @@ def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool
     with locked(out):
         clear(out, RESULT_FILES)  # nothing of an earlier run survives beside this one
         handler = _log_to(out / "run.log")
+        LOG.info("stepping loop: %s%s", algorithm.loop, loops.fallback_note(loop, algorithm.loop))
         try:
             stats = _run(algorithm, out, record, metrics)
             if not metrics:

@@ -250,3 +250,18 @@ def test_the_build_command_builds_the_loop_or_says_why_not(tmp_path, monkeypatch
         assert not native.library_path().exists()
     finally:
         native._library.cache_clear()
+
+
+def test_run_log_names_the_loop_and_why_python(tmp_path, monkeypatch, fmus):
+    system = load_system(SCENARIOS / "paper_1ms.json", stop=0.05)
+    run_scenario(system, tmp_path / "native", figures_on=False, quiet=True)
+    assert "stepping loop: native" in (tmp_path / "native" / "run.log").read_text()
+    monkeypatch.setattr(native, "FOLDER", tmp_path / "lib")
+    monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
+    native._library.cache_clear()
+    try:
+        run_scenario(system, tmp_path / "python", figures_on=False, quiet=True)
+    finally:
+        native._library.cache_clear()
+    log = (tmp_path / "python" / "run.log").read_text()
+    assert "stepping loop: python (the native loop is not available: " in log and "no-such-cc" in log

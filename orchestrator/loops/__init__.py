@@ -136,6 +136,14 @@ def dry(plan):
             for stage, fills, casts_in, sets, steps, gets, casts_out in plan]
 
 
+def fallback_note(asked: str, chosen: str) -> str:
+    """Why ``auto`` stepped in Python (``""`` when it did not)."""
+    if asked != "auto" or chosen != "python":
+        return ""
+    from . import native
+    return f" (the native loop is not available: {(native.unavailable() or '').splitlines()[0]})"
+
+
 def run(name: str, plan, values: np.ndarray, stepping: Stepping, block: Block, profile: dict | None) -> None:
     """Step with the loop ``name`` (``python`` or ``native``) until the stop time, a halt
     or a failure (raised: :class:`~orchestrator.slave.SlaveError`,
