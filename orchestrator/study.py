@@ -22,13 +22,13 @@ import multiprocessing
 import queue as queue_module
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from . import build, loops
+from . import build, loops, sweep
 from .analysis.metrics import JOINTS, SIDES
 from .observers.progress import Progress
 from .run import run_scenario, table_recorder
@@ -46,6 +46,8 @@ class Variant:
     document: dict
     #: The base instances the variant changes.
     changed: frozenset[str]
+    #: What a sweep set (factor and target -> value; empty for a hand-written variant).
+    swept: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -110,7 +112,11 @@ def read_study(file: Path | str) -> Study:
         base_doc["recording"] = {**base_doc.get("recording", {}), **doc["recording"]}
     variants = {name: Variant(name, spec.get("label", name), _apply(file, base_doc, name, spec),
                               frozenset(spec.get("instances", {})))
-                for name, spec in doc["variants"].items()}
+                for name, spec in doc.get("variants", {}).items()}
+    for v in sweep.expand(file, base_doc, doc.get("sweep", []), lambda: _seed_parameters(base, base_doc)):
+        if v.name in variants:
+            raise ScenarioError(file, "$.sweep", f"the sweep makes a variant '{v.name}' that already exists")
+        variants[v.name] = Variant(v.name, v.label, v.document, v.changed, v.swept)
     for i, fig in enumerate(doc.get("figures", [])):
         for j, name in enumerate(fig["variants"]):
             if name not in variants:
@@ -128,6 +134,20 @@ def read_study(file: Path | str) -> Study:
             xs[name] = float(value)
         metric_figures.append((fig, xs))
     return Study(file, base, doc.get("description", ""), variants, doc.get("figures", []), metric_figures)
+
+
+def _seed_parameters(base: Path, doc: dict) -> list[str]:
+    """``instance.seed`` for every instance of the base document whose FMU has a
+    parameter named ``seed``."""
+    from fmpy import read_model_description
+
+    found = []
+    for name, inst in doc["instances"].items():
+        fmu = build.resolve_model(inst["fmu"]) or (base.parent / inst["fmu"]).resolve()
+        md = read_model_description(str(fmu))
+        if any(v.name == "seed" and v.causality == "parameter" for v in md.modelVariables):
+            found.append(f"{name}.seed")
+    return found
 
 
 def variant_system(study: Study, variant: Variant) -> System:

@@ -139,7 +139,7 @@ def test_a_variant_can_replace_experiment_entries(fmus):
 def test_a_study_can_record_less_than_its_base(tmp_path, fmus):
     doc = json.loads((SCENARIOS / "network_sweep.json").read_text())
     doc["base"] = str(SCENARIOS / "jitter.json")
-    doc["variants"] = {"proposed_j0_l0": doc["variants"]["proposed_j0_l0"]}
+    doc["sweep"] = [{"set": ["channel_*.loss_rate"], "values": [0.0], "names": ["proposed_j0_l0"]}]
     doc.pop("figures")
     study = load_study(_study(tmp_path, doc))
     system = variant_system(study, study.variants["proposed_j0_l0"])
