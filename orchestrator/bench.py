@@ -27,6 +27,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 from rich.table import Table
@@ -133,3 +134,49 @@ def loops_to_time(choice: str) -> list[str]:
     if choice != "both":
         return [choice]
     return ["python", "native"] if loops.choose("auto") == "native" else ["python"]
+
+
+def bench_study(study, overrides: dict, workers: list[int], rounds: int = 2) -> tuple[Table, list[str]]:
+    """A study's overhead and scaling, in ``rounds`` rounds (medians given): each round
+    runs the variants one by one in this process (the sum of their wall times), then the
+    whole study on a local Dask cluster of each number of ``workers``, its start
+    included (fresh results folders: nothing cached). The machine's speed drifts over
+    minutes, so the configurations alternate within each round."""
+    from .engine import Engine
+    from .run import run_scenario
+    from .scenario import with_overrides
+    from .study import code_digest, pack, variant_system
+    from .tasks import write_back
+
+    names = list(study.variants)
+    single: list[float] = []
+    walls: dict[int, list[float]] = {n: [] for n in workers}
+    with tempfile.TemporaryDirectory(prefix="teleop_bench_study_") as tmp:
+        for k in range(rounds):
+            total = 0.0
+            for name in names:
+                system = with_overrides(variant_system(study, study.variants[name]), **overrides)
+                total += run_scenario(system, Path(tmp) / f"single{k}" / name, figures_on=False, quiet=True)[1].wall_time
+            single.append(total)
+            for n in workers:
+                t0 = time.perf_counter()
+                with Engine(n) as eng:  # the cluster's start is part of the study's time
+                    tasks = [pack(study, study.variants[v], overrides, loops.choose("auto"), code_digest())
+                             for v in names]
+                    out = Path(tmp) / f"study{n}_{k}"
+                    for r in eng.run(tasks):
+                        write_back(out, r, out / "timeseries")
+                walls[n].append(time.perf_counter() - t0)
+    base = statistics.median(single)
+    med = {n: statistics.median(w) for n, w in walls.items()}
+    table = Table(title=f"{study.file.name}: {len(names)} variants, {rounds} rounds (medians)")
+    table.add_column("how")
+    table.add_column("wall time (s)", justify="right")
+    table.add_column("against the runs one by one", justify="right")
+    table.add_row("each variant's run, one after the other (sum of their wall times)",
+                  f"{base:.2f} ({', '.join(f'{x:.1f}' for x in single)})", "1.00")
+    for n, w in med.items():
+        table.add_row(f"the study on {n} local Dask worker{'s' if n > 1 else ''}",
+                      f"{w:.2f} ({', '.join(f'{x:.1f}' for x in walls[n])})", f"{w / base:.3f}")
+    notes = [f"{n} workers: {med[workers[0]] / med[n]:.2f} times the throughput of {workers[0]}" for n in workers[1:]]
+    return table, notes

@@ -85,7 +85,10 @@ def _parser() -> argparse.ArgumentParser:
     cmp.add_argument("--step", type=float, help="override the nominal communication step of every variant (s)")
     _recording_args(cmp)
     cmp.add_argument("--jobs", type=_positive(int), default=os.cpu_count() or 1,
-                     help="parallel processes (default: the number of cores; 1 runs here, one after the other)")
+                     help="Dask worker processes on this machine (default: the number of cores; 1 runs here, one after "
+                          "the other)")
+    cmp.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                     help="run on this Dask scheduler's workers instead (each needs this package installed)")
     cmp.add_argument("--out", type=Path, help="results folder (default results/<study name>)")
     _loop_arg(cmp)
     exp = sub.add_parser("export-ssp", help="write a scenario's system as an SSP 1.0 package")
@@ -103,9 +106,11 @@ def _parser() -> argparse.ArgumentParser:
                                      "(only stale ones unless --force)")
     b.add_argument("models", nargs="*", choices=[[]] + list(build.MODELS), help="models to build (default all)")
     b.add_argument("--force", action="store_true", help="rebuild even if up to date")
-    bench = sub.add_parser("bench", help="time repeated runs of a scenario (nothing written)")
+    bench = sub.add_parser("bench", help="time repeated runs of a scenario (nothing written), or a study's overhead "
+                                         "and scaling on 1 and 2 local Dask workers")
     _experiment_args(bench)
-    bench.add_argument("--runs", type=_positive(int), default=5, help="timed runs per loop (default 5)")
+    bench.add_argument("--runs", type=_positive(int),
+                       help="timed runs per loop (default 5), or rounds for a study (default 2)")
     bench.add_argument("--loop", choices=("both", "python", "native"), default="both",
                        help="the loops to time (default both, side by side; native where it can be built)")
     bench.add_argument("--libcosim", action="store_true",
@@ -114,8 +119,16 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _bench(args, console: Console) -> None:
+    if "variants" in _json_keys(args.scenario) or "sweep" in _json_keys(args.scenario):  # a study
+        from .bench import bench_study
+        study = load_study(args.scenario)
+        table, notes = bench_study(study, {"stop": args.stop, "step": args.step}, [1, 2], args.runs or 2)
+        console.print(table)
+        for line in notes:
+            console.print(line)
+        return
     system = load_system(args.scenario, args.stop, args.step, args.coupling)
-    table, notes = bench(system, args.runs, loops_to_time(args.loop), args.libcosim)
+    table, notes = bench(system, args.runs or 5, loops_to_time(args.loop), args.libcosim)
     console.print(table)
     for line in notes:
         console.print(line)
@@ -131,12 +144,26 @@ def _build_native_loop(force: bool, console: Console) -> None:
         console.print(f"native loop not built (runs will step in Python): {escape(str(exc).splitlines()[0])}")
 
 
+def _json_keys(path: Path) -> set[str]:
+    """The top-level keys of a JSON file (none for anything else)."""
+    import json
+    try:
+        doc = json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return set()
+    return set(doc) if isinstance(doc, dict) else set()
+
+
 class StudyFailed(RuntimeError):
     """Some variants of a study did not run to the end."""
 
 
+#: Variants up to which ``compare`` prints the comparison table on the terminal.
+TERMINAL_ROWS = 30
+
+
 def _compare(args, console: Console) -> Path:
-    from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeElapsedColumn
+    from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
     study = load_study(args.study)
     overrides = {"stop": args.stop, "step": args.step, "record_interval": args.record_interval, "formats": args.format}
@@ -144,15 +171,23 @@ def _compare(args, console: Console) -> Path:
     with_overrides(variant_system(study, first), **overrides)  # a bad option fails here, not in every worker
     out = _out_folder(args.out, args.study)
     labels = {name: v.label for name, v in study.variants.items()}
-    with Progress(TextColumn("{task.description:<12}"), BarColumn(), TaskProgressColumn(), TimeElapsedColumn(),
-                  console=console, disable=not console.is_terminal) as bars:
-        tasks = {name: bars.add_task(name, total=1.0) for name in study.variants}
-        results = run_study(study, out, max(1, args.jobs), overrides,
-                            report=lambda name, fraction: bars.update(tasks[name], completed=fraction), loop=args.loop)
+    with Progress(TextColumn("{task.description}"), BarColumn(), TaskProgressColumn(), TimeElapsedColumn(),
+                  TimeRemainingColumn(), console=console, disable=not console.is_terminal) as bar:
+        task = bar.add_task("", total=len(study.variants))
+
+        def report(p) -> None:
+            where = f" (dashboard {p.dashboard})" if p.dashboard else ""
+            bar.update(task, completed=p.done, description=f"{p.done} done, {p.running} running, {p.failed} failed, "
+                                                           f"of {p.total}{where}")
+        results = run_study(study, out, max(1, args.jobs), overrides, report=report, loop=args.loop,
+                            scheduler=args.scheduler)
     title = study.description or study.file.stem
-    rows, skipped = comparison.write_comparison(out, title, labels, study.figures, results, study.metric_figures)
-    if rows:
+    rows, skipped = comparison.write_comparison(out, title, labels, study.figures, results, study.metric_figures,
+                                                {name: v.swept for name, v in study.variants.items()})
+    if 0 < len(rows) <= TERMINAL_ROWS:
         Console().print(comparison.terminal_table(rows, study.file.name))
+    elif rows:
+        console.print(f"{len(rows)} variants: the table is in {escape(str(out / 'comparison.md'))}")
     failed = {name: r.error for name, r in results.items() if r.error}
     if not failed:
         return out

@@ -145,15 +145,16 @@ def _log_to(path: Path) -> logging.Handler:
 
 def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool = False,
                  observers: Sequence[Observer] = (), origin: dict | None = None,
-                 loop: str = "auto") -> tuple[dict | None, RunStats]:
+                 loop: str = "auto", command: Sequence[str] | None = None) -> tuple[dict | None, RunStats]:
     """Run, stepped by ``loop`` (:data:`orchestrator.loops.LOOPS`; either loop gives
     the same bytes), and write every result file into ``out``; returns the metrics
     (None if the scenario has no analysis section) and the run's figures. A failure or an interrupt
     propagates after every result of the steps so far is written. ``origin`` goes
-    into run.json (where a scenario built by a study came from). The observers and the
+    into run.json (where a scenario built by a study came from), and ``command`` (the
+    command line that asked for the run; default this process's). The observers and the
     algorithm are made first, so a scenario they cannot serve is refused before
     anything is written."""
-    record = provenance.provenance(system, sys.argv)
+    record = provenance.provenance(system, list(command or sys.argv))
     if origin:
         record["origin"] = origin
     ex, rec = system.experiment, system.recording

@@ -1,41 +1,41 @@
-"""A comparison study: one base scenario run once per variant, in parallel processes.
+"""A comparison study: one base scenario run once per variant, on Dask.
 
 A study file (checked against ``study.schema.json``) names a base scenario and its
-variants. A variant changes instances of the base: an entry with ``fmu`` replaces
-the instance (so a controller FMU swaps for another with the same interface), an
-entry without it updates the instance's parameters; its ``experiment`` entries
-replace the base's. A study-level ``recording`` replaces the entries of the base's that it
-gives, for every variant. Every variant is validated as
-a scenario before anything runs; an error names the study file and the JSON path
-of the variant at fault.
+variants: hand-written (``variants``) or expanded from a ``sweep``
+(:mod:`.sweep`). A variant changes instances of the base: an entry with ``fmu``
+replaces the instance (so a controller FMU swaps for another with the same
+interface), an entry without it updates the instance's parameters; its
+``experiment`` entries replace the base's. A study-level ``recording`` replaces the
+entries of the base's that it gives, for every variant. Every variant is validated as
+a scenario before anything runs; an error names the study file and the JSON path of
+the variant at fault.
 
-The variants run in a pool of worker processes (``spawn``: fresh interpreters, since
-FMUs run inside the host's Python) when more than one job is allowed, or in this
-process otherwise; a worker runs several variants, one after the other (the code
-check of :mod:`.isolation` holds across them). A run is a function of its scenario alone, so the results do not depend
-on the number of processes.
+Each variant becomes a self-contained task (:mod:`.tasks`: its scenario and FMUs'
+bytes) run on Dask (:mod:`.engine`), whose results come back into the study's
+folder. A run is a function of its task alone, so the results do not depend on the
+number of workers or where they are. A variant whose results are already in the
+folder for the same content (the task's key: document, FMU bytes, overrides, this
+package's code) is read back, not run again: an interrupted study, run again,
+finishes only what is missing.
 """
 from __future__ import annotations
 
 import copy
-import multiprocessing
-import queue as queue_module
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
+import hashlib
+import json
+import logging
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from . import build, loops, sweep
-from .analysis.metrics import JOINTS, SIDES
-from .observers.progress import Progress
-from .run import run_scenario, table_recorder
-from .scenario import ScenarioError, System, check_schema, from_document, read_json, with_overrides
+from . import build, engine, loops, sweep, tasks
+from .scenario import ScenarioError, System, check_schema, from_document, read_json
+from .tasks import SERIES, Task, run_task
 
-#: A progress callback: (variant name, fraction of the run done).
-Report = Callable[[str, float], None]
+LOG = logging.getLogger("orchestrator")
 
 
 @dataclass(frozen=True)
@@ -110,6 +110,7 @@ def read_study(file: Path | str) -> Study:
         raise ScenarioError(file, "$.base", f"{doc['base']} has no analysis section: a study compares metrics")
     if "recording" in doc:
         base_doc["recording"] = {**base_doc.get("recording", {}), **doc["recording"]}
+    base_doc["experiment"].update(doc.get("experiment", {}))
     variants = {name: Variant(name, spec.get("label", name), _apply(file, base_doc, name, spec),
                               frozenset(spec.get("instances", {})))
                 for name, spec in doc.get("variants", {}).items()}
@@ -166,85 +167,115 @@ def variant_system(study: Study, variant: Variant) -> System:
                             f"on the base {study.base.name}, {exc.path}: {exc.message}") from None
 
 
-def run_variant(study_file: Path, name: str, out: Path, overrides: Mapping[str, Any],
-                report: Report | multiprocessing.Queue | None = None, loop: str = "auto") -> VariantResult:
-    """Run one variant into ``out/<name>/``; a process worker's entry point, so it
-    rereads the study (validated by the parent: only this variant is loaded here) and
-    returns errors as text (exceptions may not unpickle)."""
-    if report is not None and not callable(report):  # a queue from the parent process
-        report = _queue_reporter(report)
+#: Where a study's time series go, one Parquet file per variant (a hive-partitioned dataset).
+DATASET = "timeseries"
+
+
+#: The modules that make a study's tables, figures and tasks, not a variant's results:
+#: a change to them alone leaves the cached results valid.
+STUDY_SIDE = {"study.py", "sweep.py", "engine.py", "cli.py", "bench.py", "analysis/comparison.py",
+              "analysis/seeds.py", "study.schema.json"}
+
+
+def code_digest() -> str:
+    """SHA-256 over the code that makes a variant's results (this package but
+    :data:`STUDY_SIDE`): a cached result is reused only from the same code."""
+    h = hashlib.sha256()
+    root = Path(__file__).parent
+    for f in sorted(root.rglob("*")):
+        name = f.relative_to(root).as_posix()
+        if f.suffix in (".py", ".c", ".json") and "__pycache__" not in f.parts and name not in STUDY_SIDE:
+            h.update(name.encode() + b"\0" + f.read_bytes())
+    return h.hexdigest()
+
+
+def pack(study: Study, variant: Variant, overrides: Mapping[str, Any], loop: str, code: str,
+         files: dict[Path, bytes] | None = None) -> Task:
+    """The task of one variant (its scenario with every FMU packed in), the results in
+    Parquet as well as the study's formats, and the cache key of its content in
+    ``origin["key"]``: the document, the FMUs' bytes, the overrides and this code.
+    ``files`` keeps each FMU's bytes read once across a study's tasks."""
+    system = variant_system(study, variant)
+    doc = copy.deepcopy(variant.document)
+    fmus, digests = {}, {}
+    files = {} if files is None else files
+    for name, inst in system.instances.items():
+        if inst.fmu not in files:
+            files[inst.fmu] = inst.fmu.read_bytes()
+        data = files[inst.fmu]
+        packed = tasks.packed_name(inst.fmu, data)
+        doc["instances"][name]["fmu"] = packed
+        fmus[packed], digests[packed] = data, tasks.digest(data)
+    given = {k: v for k, v in overrides.items() if v is not None}
+    given["formats"] = list(dict.fromkeys([*(given.get("formats") or system.recording.formats), "parquet"]))
+    key = hashlib.sha256(json.dumps({"document": doc, "fmus": digests, "overrides": given, "code": code},
+                                    sort_keys=True).encode()).hexdigest()
+    return Task(variant.name, doc, fmus, given, loop, {"study": str(study.file), "variant": variant.name, "key": key},
+                study.base.name, list(sys.argv))
+
+
+def _cached(out: Path, task: Task) -> VariantResult | None:
+    """The result of a variant already run from the same content, read back, or ``None``."""
+    folder = out / task.name
     try:
-        study = read_study(study_file)
-        system = with_overrides(variant_system(study, study.variants[name]), **overrides)
-        keys = [(side, signal, j) for side in SIDES for signal in ("e", "tau") for j in JOINTS]
-        recorder, table = table_recorder(system, [f"{system.analysis[side]['controller']}.{signal}[{j}]"
-                                                  for side, signal, j in keys])
-        observers = [recorder]
-        if report:
-            ex = system.experiment
-            observers.append(Progress(ex.start, ex.stop, lambda fraction: report(name, fraction)))
-        origin = {"study": str(study.file), "variant": name}
-        metrics, _ = run_scenario(system, out / name, figures_on=False, quiet=True,
-                                  observers=observers, origin=origin, loop=loop)
-    except Exception as exc:  # noqa: BLE001 - reported per variant; the others go on
-        return VariantResult(name, error=f"{type(exc).__name__}: {exc}")
-    t, data = table.table()
-    series = {"time": t}
-    series.update({f"{side}.{signal}[{j}]": data[:, k] for k, (side, signal, j) in enumerate(keys)})
-    return VariantResult(name, metrics, series)
-
-
-def _queue_reporter(q) -> Report:
-    return lambda name, fraction: q.put((name, fraction))
+        run = json.loads((folder / "run.json").read_text())
+        if run.get("status") not in ("complete", "terminated") or run.get("origin", {}).get("key") != task.origin["key"]:
+            return None
+        metrics = json.loads((folder / "metrics.json").read_text())
+        import pyarrow.parquet as pq
+        analysis = task.document["analysis"]
+        names = {f"{side}.{signal}[{j}]": f"{analysis[side]['controller']}.{signal}[{j}]" for side, signal, j in SERIES}
+        table = pq.read_table(out / DATASET / f"variant={task.name}" / "timeseries.parquet",
+                              columns=["time", *names.values()])
+    except (OSError, ValueError, KeyError):  # missing, unreadable or incomplete: run it again
+        return None
+    series = {"time": table.column("time").to_numpy()}
+    series.update({key: table.column(col).to_numpy() for key, col in names.items()})
+    return VariantResult(task.name, metrics, series)
 
 
 def run_study(study: Study, out: Path, jobs: int, overrides: Mapping[str, Any] | None = None,
-              report: Report | None = None, loop: str = "auto") -> dict[str, VariantResult]:
-    """Run every variant (``jobs`` processes at most; 1 runs them here, one after
-    the other), stepped by ``loop``, and return the results in the study's order. A variant whose process
-    dies (a signal, a crash inside an FMU) takes the pool's other runs with it: those
-    are run again, each alone in a fresh process, so that only the one that dies
-    again is reported as :data:`DIED`."""
-    # load_study built every FMU the variants use, so no two workers build at once
-    names = list(study.variants)
+              report: Callable[[engine.Progress], None] | None = None, loop: str = "auto",
+              scheduler: str | None = None) -> dict[str, VariantResult]:
+    """Run every variant whose results from the same content are not in ``out`` yet
+    (the others are read back), on Dask (:mod:`.engine`: ``jobs`` local workers, or
+    the cluster at ``scheduler``; ``jobs = 1`` without a scheduler runs them here, one
+    after the other), stepped by ``loop``; write each into ``out/<variant>/`` and its
+    time series into ``out/timeseries/variant=<variant>/``; return the results in the
+    study's order."""
     loop = loops.choose(loop)  # built here, once, not by every worker
-    if jobs <= 1:
-        return {name: run_variant(study.file, name, out, overrides or {}, report, loop) for name in names}
-    results, died = _pooled(study.file, names, out, jobs, overrides or {}, report, loop)
-    for name in died:
-        alone, again = _pooled(study.file, [name], out, 1, overrides or {}, report, loop)
-        results.update(alone)
-        if again:
-            results[name] = VariantResult(name, error=DIED)
-    return {name: results[name] for name in names}
-
-
-#: The error of a variant whose worker process died while running it.
-DIED = "its process died while it ran (killed by a signal, out of memory, or a crash inside an FMU)"
-
-
-def _pooled(study_file: Path, names: list[str], out: Path, jobs: int, overrides: Mapping[str, Any],
-            report: Report | None, loop: str) -> tuple[dict[str, VariantResult], list[str]]:
-    """Run ``names`` in a pool of ``jobs`` fresh processes: their results, and the
-    names whose run ended with the pool broken (a worker died)."""
+    code = code_digest()
     results: dict[str, VariantResult] = {}
-    died: list[str] = []
-    ctx = multiprocessing.get_context("spawn")
-    with ctx.Manager() as manager, ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-        q = manager.Queue()
-        futures = {pool.submit(run_variant, study_file, name, out, overrides, q if report else None, loop): name
-                   for name in names}
-        pending = set(futures)
-        while pending:
-            done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
-            for future in done:
-                try:
-                    results[futures[future]] = future.result()
-                except BrokenProcessPool:
-                    died.append(futures[future])
-            while report:
-                try:
-                    report(*q.get_nowait())
-                except queue_module.Empty:
-                    break
-    return results, [name for name in names if name in died]
+    todo, files = [], {}
+    for variant in study.variants.values():
+        task = pack(study, variant, overrides or {}, loop, code, files)
+        hit = _cached(out, task)
+        if hit is not None:
+            results[variant.name] = hit
+        else:
+            todo.append(task)
+    if len(results):
+        LOG.info("%d of %d variants already done (the same content): not run again", len(results), len(study.variants))
+    total, done, failed = len(study.variants), len(results), 0
+    if report:
+        report(engine.Progress(done, 0, 0, total))
+
+    def keep(r: tasks.TaskResult) -> None:
+        nonlocal done, failed
+        tasks.write_back(out, r, out / DATASET)
+        results[r.name] = VariantResult(r.name, r.metrics, r.series, r.error)
+        done, failed = done + 1, failed + (r.error is not None)
+
+    if todo and jobs <= 1 and not scheduler:
+        for task in todo:
+            if report:
+                report(engine.Progress(done, 1, failed, total))
+            keep(run_task(task))
+    elif todo:
+        with engine.Engine(jobs, scheduler) as eng:
+            for r in eng.run(todo, report and (lambda p: report(engine.Progress(done, p.running, failed, total,
+                                                                                p.dashboard)))):
+                keep(r)
+    if report:
+        report(engine.Progress(done, 0, failed, total))
+    return {name: results[name] for name in study.variants}

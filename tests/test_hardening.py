@@ -379,10 +379,10 @@ def test_a_study_whose_worker_dies_reports_that_variant_and_finishes_the_others(
                            "--out", str(out)], cwd=PROJECT, capture_output=True, text=True, timeout=300)
     err = " ".join(proc.stderr.split())
     assert proc.returncode == 1 and "Traceback" not in proc.stderr, proc.stderr
-    assert "dies" in err and "its process died while it ran" in err
+    assert "dies: its worker process died" in err
     for name in ("first", "third", "fourth"):
         assert json.loads((out / name / "run.json").read_text())["status"] == "complete"
-    assert json.loads((out / "dies" / "run.json").read_text())["status"] == "running"  # it never got to say
+    assert not (out / "dies" / "run.json").exists()  # it ran in the worker's folder, which died with it
 
 
 @contextlib.contextmanager

@@ -99,3 +99,22 @@ def test_a_swept_value_the_fmu_refuses_names_the_variant(tmp_path):
     with pytest.raises(ScenarioError) as err:
         load_study(_study(tmp_path, [{"name": "d", "set": ["channel_ms.no_such_parameter"], "values": [1.0]}]))
     assert "$.variants.1.0.instances.channel_ms" in err.value.path or "no_such_parameter" in err.value.message
+
+
+def test_the_swept_and_the_hand_written_network_sweep_give_the_same_bytes(tmp_path, fmus):
+    from orchestrator.run import run_scenario
+    from orchestrator.scenario import with_overrides
+    from orchestrator.study import variant_system
+    written = json.loads((PROJECT / "tests" / "data" / "network_sweep_variants.json").read_text())
+    written["base"] = BASE
+    (tmp_path / "written.json").write_text(json.dumps(written))
+    files = {}
+    for tag, study in (("written", load_study(tmp_path / "written.json")),
+                       ("swept", load_study(SCENARIOS / "network_sweep.json"))):
+        for name in ("PD2_j10_l20", "proposed_j2.5_l5"):
+            out = tmp_path / tag / name
+            run_scenario(with_overrides(variant_system(study, study.variants[name]), stop=0.2), out,
+                         figures_on=False, quiet=True)
+            files[tag, name] = [(out / f).read_bytes() for f in ("timeseries.csv", "metrics.json")]
+    for name in ("PD2_j10_l20", "proposed_j2.5_l5"):
+        assert files["written", name] == files["swept", name]

@@ -185,17 +185,44 @@ def write_metric_figure(path: Path, spec: dict, xs: dict[str, float], rows: dict
     save_png(fig, path)
 
 
+def write_parquet(out: Path, labels: dict[str, str], swept: dict[str, dict], by_name: dict[str, dict]) -> None:
+    """``comparison.parquet``: one row per variant that ran: ``variant``, ``label``, each
+    swept value as a column (``null`` where a variant has none; a column mixing
+    numbers and names is text), then the table's columns."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from ..files import replacing
+
+    swept_keys = list(dict.fromkeys(k for name in by_name for k in swept.get(name, {})))
+    mixed = {k for k in swept_keys if len({type(swept[n][k]) for n in by_name if k in swept.get(n, {})}) > 1}
+    records = []
+    for name, values in by_name.items():
+        given = swept.get(name, {})
+        records.append({"variant": name, "label": labels[name],
+                        **{k: (str(given[k]) if k in mixed else given[k]) if k in given else None for k in swept_keys},
+                        **values})
+    with replacing(out / "comparison.parquet") as tmp:
+        pq.write_table(pa.Table.from_pylist(records), tmp)
+
+
 def write_comparison(out: Path, title: str, labels: dict[str, str], figures: Sequence[dict],
-                     results: dict, metric_figures: Sequence[tuple[dict, dict[str, float]]] = ()
-                     ) -> tuple[list[tuple[str, dict]], list[str]]:
-    """Write the table over the variants that ran, the figures whose variants all ran
-    and the metric figures over those that ran; returns the table's rows and the
-    names of the figures left out."""
+                     results: dict, metric_figures: Sequence[tuple[dict, dict[str, float]]] = (),
+                     swept: dict[str, dict] | None = None) -> tuple[list[tuple[str, dict]], list[str]]:
+    """Write the table over the variants that ran (``comparison.csv``, ``.md`` and, with
+    each variant's ``swept`` values, ``.parquet``), the statistics over seeds where
+    variants differ only by seed (:mod:`.seeds`), the figures whose variants all ran
+    and the metric figures over those that ran; returns the table's rows and the names
+    of the figures left out."""
+    from . import seeds
+
     ok = {name: r for name, r in results.items() if r.error is None}
     by_name = {name: row(r.metrics) for name, r in ok.items()}
     rows = [(labels[name], values) for name, values in by_name.items()]
     if rows:
         write_table(out, rows, title)
+        write_parquet(out, labels, swept or {}, by_name)
+        seeds.write_statistics(out, title, by_name, seeds.conditions(swept or {}, labels))
         for spec, xs in metric_figures:
             write_metric_figure(out / spec["file"], spec, xs, by_name)
     skipped = []

@@ -1,0 +1,115 @@
+"""Dask distributed as the engine of a study: where its tasks run.
+
+By default an embedded ``LocalCluster``: ``jobs`` worker processes, one thread each
+(FMUs run inside their host's Python; a process per run keeps them apart), so one
+machine needs no set-up. With ``scheduler="tcp://HOST:PORT"`` the same tasks go to an
+existing cluster (``dask scheduler`` and ``dask worker``, or dask-jobqueue on SLURM or
+PBS). Every task carries its scenario and FMUs (:mod:`.tasks`), so the workers need
+this package installed, not this checkout; each distinct FMU is scattered once.
+
+A worker lost in the middle of a task (killed, out of memory) has its tasks run again
+elsewhere by the scheduler; a task that brings down ``distributed.scheduler.allowed-
+failures`` + 1 workers (3 by default) comes back as :data:`DIED`.
+"""
+from __future__ import annotations
+
+import dataclasses
+import logging
+import time
+from dataclasses import dataclass
+from typing import Callable, Iterable, Iterator
+
+from .tasks import Task, TaskResult, run_task
+
+LOG = logging.getLogger("orchestrator")
+#: The error of a variant whose run killed its workers.
+DIED = "its worker process died (a signal or a crash inside an FMU), again on every retry"
+
+
+@dataclass
+class Progress:
+    """A study's state: tasks done, running (being processed by a worker), failed, of
+    total; the Dask dashboard's address when there is one."""
+
+    done: int
+    running: int
+    failed: int
+    total: int
+    dashboard: str | None = None
+
+
+class Engine:
+    """A Dask client, on an embedded ``LocalCluster`` of ``jobs`` workers or on the
+    cluster at ``scheduler``; a context manager that closes what it started."""
+
+    def __init__(self, jobs: int, scheduler: str | None = None) -> None:
+        self.jobs, self.scheduler = jobs, scheduler
+        self.client = None
+        self._cluster = None
+
+    def __enter__(self) -> "Engine":
+        from distributed import Client, LocalCluster
+
+        if self.scheduler:
+            self.client = Client(self.scheduler, timeout="20s")
+        else:
+            self._cluster = LocalCluster(n_workers=self.jobs, threads_per_worker=1, processes=True,
+                                         dashboard_address=":0", silence_logs=logging.ERROR)
+            self.client = Client(self._cluster)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.client is not None:
+            self.client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+    @property
+    def dashboard(self) -> str | None:
+        """The Dask dashboard's address, when there is one (it needs bokeh)."""
+        try:
+            import bokeh  # noqa: F401
+        except ImportError:
+            return None
+        return self.client.dashboard_link
+
+    def run(self, tasks: Iterable[Task], report: Callable[[Progress], None] | None = None) -> Iterator[TaskResult]:
+        """Run ``tasks``; yields each result as it completes (a variant that killed its
+        workers: an error result saying :data:`DIED`), calling ``report`` at least
+        twice a second."""
+        from distributed import wait
+        from distributed.client import FuturesCancelledError
+
+        tasks = list(tasks)
+        blobs: dict[str, object] = {}
+        futures = {}
+        for task in tasks:  # each FMU's bytes go to the cluster once, beside the tasks
+            for name, data in task.fmus.items():
+                if name not in blobs:  # a task, not scattered data: the scheduler can make it again on a lost worker
+                    blobs[name] = self.client.submit(bytes, data, key=f"fmu-{name}", pure=False)
+            fmus = {name: blobs[name] for name in task.fmus}
+            light = dataclasses.replace(task, fmus={})
+            futures[self.client.submit(run_task, light, fmus, key=f"variant-{task.name}-{time.time_ns()}",
+                                       pure=False)] = task.name
+        pending, done, failed = set(futures), 0, 0
+        while pending:
+            try:
+                finished = wait(pending, timeout=0.5, return_when="FIRST_COMPLETED").done
+            except TimeoutError:  # distributed's wait raises when nothing finished in time
+                finished = set()
+            except FuturesCancelledError:  # given up by the scheduler: reported by result() below
+                finished = {f for f in pending if f.status in ("cancelled", "error", "finished")}
+            pending -= finished
+            for future in finished:
+                try:
+                    result = future.result()
+                except Exception as exc:  # noqa: BLE001 - KilledWorker, or a task that could not run
+                    LOG.debug("%s: %r", futures[future], exc)
+                    result = TaskResult(futures[future], error=DIED if type(exc).__name__ == "KilledWorker"
+                                        else f"{type(exc).__name__}: {exc}")
+                done += 1
+                failed += result.error is not None
+                yield result
+            if report:
+                processing = sum(len(keys) for keys in self.client.processing().values())
+                report(Progress(done, min(processing, len(pending)), failed, len(tasks), self.dashboard))

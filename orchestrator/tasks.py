@@ -1,0 +1,131 @@
+"""A study variant as a self-contained task, to run on any worker.
+
+A :class:`Task` holds everything a run needs: the variant's scenario document (every
+``fmu`` a file name of the task), the FMU files' bytes (through Dask they travel beside
+the task, scattered once: each distinct FMU reaches a worker once), the command-line overrides, the
+stepping loop and where it came from. :func:`run_task` runs it in a private
+temporary folder (the FMUs written once per worker process, by content) and returns
+every result file's bytes, so a worker needs this package installed but not the
+study's checkout, and the results come back to the study's folder
+(:func:`write_back`). A run is a function of its task alone: the same task gives the
+same bytes on any worker (but ``run.json``'s paths and wall time).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from .analysis.metrics import JOINTS, SIDES
+from .files import write_atomically
+from .scenario import from_document, with_overrides
+
+#: The signals a study's figures draw, per side (``master.e[1]`` ...).
+SERIES = [(side, signal, j) for side in SIDES for signal in ("e", "tau") for j in JOINTS]
+
+
+@dataclass
+class Task:
+    name: str
+    #: The scenario document; every instance's ``fmu`` is a key of ``fmus``.
+    document: dict
+    #: FMU file name -> its bytes (empty when they travel beside the task, see :func:`run_task`).
+    fmus: dict[str, Any]
+    overrides: dict = field(default_factory=dict)
+    loop: str = "auto"
+    origin: dict = field(default_factory=dict)
+    #: The file name the scenario is run as (errors and run.json name it).
+    file_name: str = "scenario.json"
+    #: The command line that asked for the run (run.json's ``command``).
+    command: list = field(default_factory=list)
+
+
+@dataclass
+class TaskResult:
+    """What a task gives back: its result files (name -> bytes), its metrics, the
+    series of its figures, or the error that stopped it."""
+
+    name: str
+    files: dict[str, bytes] = field(default_factory=dict)
+    metrics: dict | None = None
+    series: dict[str, np.ndarray] | None = None
+    error: str | None = None
+
+
+def digest(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def packed_name(path: Path, data: bytes) -> str:
+    """The name of an FMU in a task: its content digest and its file name."""
+    return f"{digest(data)[:16]}_{path.name}"
+
+
+def _worker_fmus(fmus: Mapping[str, bytes]) -> Path:
+    """The folder of task FMUs, each written once (atomically; names hold the content
+    digest, so the workers of one machine share it)."""
+    folder = Path(tempfile.gettempdir()) / "teleop_task_fmus"
+    folder.mkdir(exist_ok=True)
+    for name, data in fmus.items():
+        path = folder / name
+        if not path.is_file():
+            write_atomically(path, data)
+    return folder
+
+
+def run_task(task: Task, fmus: Mapping[str, bytes] | None = None) -> TaskResult:
+    """Run one task (a worker's entry point), with its FMUs' bytes given apart when
+    ``fmus`` is (Dask resolves futures in a task's arguments, not inside it); errors
+    come back as text."""
+    from .run import run_scenario, table_recorder  # here: a worker imports what it runs
+
+    # a folder named by the task's content: the paths run.json records are the same on
+    # every worker, so the same task gives the same files, Parquet metadata included
+    work = Path(tempfile.gettempdir()) / f"teleop_task_{task.origin.get('key', '')[:24] or os.getpid()}"
+    shutil.rmtree(work, ignore_errors=True)  # of a run killed before
+    work.mkdir()
+    try:
+        folder = _worker_fmus(task.fmus if fmus is None else fmus)
+        doc = json.loads(json.dumps(task.document))
+        for inst in doc["instances"].values():
+            inst["fmu"] = str(folder / inst["fmu"])
+        file = work / task.file_name
+        write_atomically(file, json.dumps(task.document, indent=1) + "\n")
+        system = with_overrides(from_document(file, doc, lambda name: None), **task.overrides)
+        columns = [f"{system.analysis[side]['controller']}.{signal}[{j}]" for side, signal, j in SERIES]
+        recorder, table = table_recorder(system, columns)
+        metrics, _ = run_scenario(system, work / "out", figures_on=False, quiet=True, observers=[recorder],
+                                  origin=task.origin, loop=task.loop, command=task.command or None)
+        t, data = table.table()
+        series = {"time": t, **{f"{side}.{signal}[{j}]": data[:, k] for k, (side, signal, j) in enumerate(SERIES)}}
+        return TaskResult(task.name, _files(work / "out"), metrics, series)
+    except Exception as exc:  # noqa: BLE001 - reported per variant; the others go on
+        return TaskResult(task.name, _files(work / "out"), error=f"{type(exc).__name__}: {exc}")  # what it wrote
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def _files(folder: Path) -> dict[str, bytes]:
+    if not folder.is_dir():
+        return {}
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir()) if p.is_file() and not p.name.startswith(".")}
+
+
+def write_back(out: Path, result: TaskResult, dataset: Path) -> None:
+    """Put a task's result files into ``out/<name>/``, and its Parquet time series into
+    the study's dataset, ``dataset/variant=<name>/timeseries.parquet`` (each written
+    atomically)."""
+    folder = out / result.name
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, data in result.files.items():
+        if name == "timeseries.parquet":
+            write_atomically(dataset / f"variant={result.name}" / name, data)
+        else:
+            write_atomically(folder / name, data)

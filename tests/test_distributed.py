@@ -1,0 +1,177 @@
+"""Studies on Dask: a real scheduler and workers, a worker killed, the cache, the dataset,
+the statistics over seeds."""
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from orchestrator.analysis import seeds
+
+PROJECT = Path(__file__).resolve().parent.parent
+SCENARIOS = PROJECT / "scenarios"
+DASK = Path(sys.executable).parent / "dask"
+
+
+def _study(tmp_path: Path, losses=(0.0, 0.2), n_seeds=2, stop=0.3) -> Path:
+    file = tmp_path / "mc.json"
+    file.write_text(json.dumps({
+        "base": str(SCENARIOS / "jitter.json"), "experiment": {"stop": stop},
+        "recording": {"variables": ["master_ctrl.*", "slave_ctrl.*"]},
+        "sweep": [{"name": "loss", "set": ["channel_*.loss_rate"], "values": list(losses),
+                   "names": [f"l{int(100 * x)}" for x in losses], "labels": [f"{100 * x:g}% loss" for x in losses]},
+                  {"seeds": n_seeds, "base": 1}]}))
+    return file
+
+
+def _compare(study: Path, out: Path, *options: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "orchestrator", "compare", str(study), "--out", str(out), *options],
+                          cwd=PROJECT, capture_output=True, text=True, timeout=600)
+
+
+@contextlib.contextmanager
+def _cluster(tmp_path: Path, workers: int = 2):
+    """A ``dask scheduler`` and ``workers`` ``dask worker`` processes on 127.0.0.1 (each
+    in its own folder, not this checkout), always torn down; yields the address and
+    the workers' processes."""
+    file = tmp_path / "scheduler.json"
+    procs = []
+
+    def start(*args: str, cwd: Path) -> subprocess.Popen:
+        cwd.mkdir(parents=True, exist_ok=True)
+        p = subprocess.Popen([str(DASK), *args], cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                             start_new_session=True)
+        procs.append(p)
+        return p
+
+    try:
+        start("scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file", str(file),
+              cwd=tmp_path / "scheduler")
+        deadline = time.monotonic() + 60
+        while not file.is_file() and time.monotonic() < deadline:
+            time.sleep(0.2)
+        address = json.loads(file.read_text())["address"]
+        nodes = [start("worker", address, "--nthreads", "1", "--nworkers", "1", "--no-dashboard",
+                       "--host", "127.0.0.1", cwd=tmp_path / f"worker{k}") for k in range(workers)]
+        from distributed import Client
+        with Client(address, timeout="30s") as client:
+            client.wait_for_workers(workers, timeout=60)
+        yield address, nodes
+    finally:
+        for p in procs:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(p.pid, signal.SIGKILL)
+            p.wait(timeout=30)
+
+
+def _results(out: Path) -> dict[str, bytes]:
+    """Every result file but run.json and run.log (wall time, command line)."""
+    return {p.relative_to(out).as_posix(): p.read_bytes() for p in sorted(out.rglob("*"))
+            if p.is_file() and p.name not in ("run.json", "run.log") and p.suffix != ".parquet"}
+
+
+def _tables(out: Path) -> dict[str, object]:
+    return {p.relative_to(out).as_posix(): pq.read_table(p) for p in sorted(out.rglob("*.parquet"))}
+
+
+def test_a_study_on_a_dask_cluster_gives_the_embedded_results(tmp_path, fmus):
+    study = _study(tmp_path)
+    embedded = _compare(study, tmp_path / "embedded", "--jobs", "2")
+    assert embedded.returncode == 0, embedded.stderr
+    with _cluster(tmp_path) as (address, _):
+        remote = _compare(study, tmp_path / "remote", "--scheduler", address)
+    assert remote.returncode == 0, remote.stderr
+    a, b = _results(tmp_path / "embedded"), _results(tmp_path / "remote")
+    assert a == b and "l20_seed2/timeseries.csv" in a and "statistics.csv" in a
+    ta, tb = _tables(tmp_path / "embedded"), _tables(tmp_path / "remote")
+    assert list(ta) == list(tb) and all(ta[k].equals(tb[k]) for k in ta)  # the numbers; metadata holds the command
+    assert "timeseries/variant=l0_seed1/timeseries.parquet" in ta
+    # one dataset: every variant's time series in one read, with the variant as a column
+    data = pq.read_table(tmp_path / "remote" / "timeseries").to_pandas()
+    assert sorted(data["variant"].unique()) == ["l0_seed1", "l0_seed2", "l20_seed1", "l20_seed2"]
+    cmp = pq.read_table(tmp_path / "remote" / "comparison.parquet").to_pandas()
+    assert list(cmp["variant"]) == ["l0_seed1", "l0_seed2", "l20_seed1", "l20_seed2"]
+    assert list(cmp["seed"]) == [1, 2, 1, 2] and list(cmp["loss"]) == ["l0", "l0", "l20", "l20"]
+    assert list(cmp["channel_*.loss_rate"]) == [0.0, 0.0, 0.2, 0.2] and "rms_tau" in cmp
+
+
+def test_a_worker_killed_in_the_middle_of_a_study_does_not_stop_it(tmp_path, fmus):
+    study = _study(tmp_path, losses=(0.0, 0.05, 0.2), n_seeds=2, stop=1.5)
+    out = tmp_path / "out"
+    with _cluster(tmp_path) as (address, nodes):
+        proc = subprocess.Popen([sys.executable, "-m", "orchestrator", "compare", str(study), "--out", str(out),
+                                 "--scheduler", address], cwd=PROJECT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                text=True)
+        deadline = time.monotonic() + 300
+        while not list(out.glob("*/metrics.json")) and time.monotonic() < deadline:  # the study is under way
+            time.sleep(0.1)
+        os.killpg(nodes[0].pid, signal.SIGKILL)  # the worker and its nanny
+        stdout, stderr = proc.communicate(timeout=600)
+    assert proc.returncode == 0, stderr
+    done = sorted(p.parent.name for p in out.glob("*/metrics.json"))
+    assert len(done) == 6
+    assert all(json.loads((out / n / "run.json").read_text())["status"] == "complete" for n in done)
+
+
+def test_a_study_run_again_runs_only_what_is_missing(tmp_path, fmus):
+    study = _study(tmp_path, stop=0.2)
+    out = tmp_path / "out"
+    assert _compare(study, out, "--jobs", "1").returncode == 0
+    stamps = {p: p.stat().st_mtime_ns for p in out.glob("*/run.json")}
+    (out / "l20_seed1" / "metrics.json").unlink()  # as if that run had been interrupted
+    again = _compare(study, out, "--jobs", "1")
+    assert again.returncode == 0, again.stderr
+    changed = sorted(p.parent.name for p, t in stamps.items() if p.stat().st_mtime_ns != t)
+    assert changed == ["l20_seed1"]
+    before = (out / "comparison.csv").read_text()
+    assert _compare(study, out, "--jobs", "1", "--stop", "0.1").returncode == 0  # other content: all run again
+    assert all(p.stat().st_mtime_ns != stamps[p] for p in stamps) and (out / "comparison.csv").read_text() != before
+
+
+def test_seed_statistics_are_numpys():
+    from scipy import stats
+    rng = np.random.default_rng(3)
+    labels, swept, rows = {}, {}, {}
+    for cond in ("a", "b"):
+        for s in range(1, 9):
+            name = f"{cond}_seed{s}"
+            labels[name], swept[name] = f"{cond}, seed {s}", {"c": cond, "seed": s}
+            rows[name] = {"rms_e_0-30": float(rng.lognormal()), "rms_tau": float(rng.normal(10, 2)),
+                          "settling_0.01": None if s == 3 else float(s)}
+    labels["plain"], swept["plain"], rows["plain"] = "plain", {}, {"rms_e_0-30": 1.0, "rms_tau": 1.0,
+                                                                   "settling_0.01": 1.0}
+    groups = seeds.conditions(swept, labels)
+    assert groups == {"a": [f"a_seed{s}" for s in range(1, 9)], "b": [f"b_seed{s}" for s in range(1, 9)]}
+    records = {(r["condition"], r["column"]): r for r in seeds.table(rows, groups)}
+    for cond in ("a", "b"):
+        for column in ("rms_e_0-30", "rms_tau", "settling_0.01"):
+            x = np.array([rows[f"{cond}_seed{s}"][column] for s in range(1, 9)
+                          if rows[f"{cond}_seed{s}"][column] is not None])
+            r = records[(cond, column)]
+            half = stats.t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / np.sqrt(len(x))
+            assert r["n"] == len(x) and np.isclose(r["mean"], x.mean(), rtol=1e-15, atol=0)
+            assert np.isclose(r["sd"], x.std(ddof=1), rtol=1e-14)
+            assert np.isclose(r["ci_low"], x.mean() - half, rtol=1e-14) and np.isclose(r["ci_high"], x.mean() + half,
+                                                                                        rtol=1e-14)
+    assert records[("a", "settling_0.01")]["n"] == 7  # the run that never settled is left out
+    # the interval covers the true mean about 95 % of the time (a property of the method, 2000 trials)
+    trials = [seeds.summary(list(rng.normal(5.0, 2.0, 8))) for _ in range(2000)]
+    hits = sum(t["ci_low"] <= 5.0 <= t["ci_high"] for t in trials)
+    assert 0.93 < hits / 2000 < 0.97
+
+
+def test_bench_measures_a_studys_overhead_and_scaling(tmp_path, fmus):
+    proc = subprocess.run([sys.executable, "-m", "orchestrator", "bench", str(_study(tmp_path, stop=0.1)), "--runs", "1"],
+                          cwd=PROJECT, capture_output=True, text=True, timeout=600, env={**os.environ, "COLUMNS": "200"})
+    assert proc.returncode == 0, proc.stderr
+    assert "one after the other" in proc.stdout and "the study on 2 local Dask workers" in proc.stdout
+    assert "2 workers:" in proc.stdout and "times the throughput of 1" in proc.stdout
