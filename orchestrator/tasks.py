@@ -86,11 +86,14 @@ def run_task(task: Task, fmus: Mapping[str, bytes] | None = None) -> TaskResult:
     come back as text."""
     from .run import run_scenario, table_recorder  # here: a worker imports what it runs
 
-    # a folder named by the task's content: the paths run.json records are the same on
-    # every worker, so the same task gives the same files, Parquet metadata included
-    work = Path(tempfile.gettempdir()) / f"teleop_task_{task.origin.get('key', '')[:24] or os.getpid()}"
-    shutil.rmtree(work, ignore_errors=True)  # of a run killed before
-    work.mkdir()
+    # a folder named by the task's content and name: the paths run.json records are the
+    # same on every worker, so the same task gives the same files, Parquet metadata
+    # included; taken already (two equal tasks at once, or a run killed there), a fresh one
+    work = Path(tempfile.gettempdir()) / f"teleop_task_{task.origin.get('key', '')[:16]}_{task.name}"
+    try:
+        work.mkdir()
+    except FileExistsError:
+        work = Path(tempfile.mkdtemp(prefix="teleop_task_"))
     try:
         folder = _worker_fmus(task.fmus if fmus is None else fmus)
         doc = json.loads(json.dumps(task.document))

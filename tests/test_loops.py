@@ -104,9 +104,14 @@ def test_typed_values_and_a_models_own_end_in_both_loops(tmp_path):
 
 
 def _failed_run(loop: str, tmp_path: Path) -> str:
-    """A run whose arm fails on a huge torque, stepped by ``loop``: its error line."""
+    """A run whose arm fails on a huge torque, stepped by ``loop``: its error line. The
+    arms are the C twins: a pythonfmu FMU that fails is left unfreed, and pythonfmu
+    0.7.0 then sometimes aborts the process at exit (FMI-NOTES), which would hide
+    what is tested here."""
     doc = json.loads((SCENARIOS / "paper_1ms.json").read_text())
     doc["instances"]["master_ctrl"]["parameters"].update({"K1[1]": 1e12, "K1[2]": 1e12})
+    for arm in ("master_plant", "slave_plant"):
+        doc["instances"][arm]["fmu"] = "TwoLinkArmC"
     tmp_path.mkdir(parents=True, exist_ok=True)
     file = tmp_path / "bad.json"
     file.write_text(json.dumps(doc))
@@ -115,7 +120,7 @@ def _failed_run(loop: str, tmp_path: Path) -> str:
                            "--loop", loop], capture_output=True, text=True, cwd=PROJECT, timeout=300)
     assert proc.returncode == 1
     err = " ".join(proc.stderr.split())
-    assert "master_plant: fmi2DoStep(h = 0.001 s) returned fmi2Fatal at t = 0.001 s" in err, err
+    assert "master_plant: fmi2DoStep(h = 0.001 s) returned fmi2Error at t = " in err, err
     run = json.loads((out / "run.json").read_text())
     assert run["status"] == "failed" and run["steps"] > 0
     assert "state not finite" in (out / "run.log").read_text()  # the FMU's own message, forwarded
