@@ -298,11 +298,30 @@ def test_the_c_controller_computes_like_the_python_one_in_every_mode(fmus, sourc
         single.close()
 
 
-def test_the_c_controller_refuses_what_the_python_one_refuses(fmus):
-    from orchestrator.slave import SlaveError
-    for bad in ({"sigma": 0.0}, {"r1": 2.0}, {"rbf_nodes": 0}, {"ddqr_source": 7}, {"K2[2]": -1.0},
-                {"ddqr_source": 1, "ddqr_filter": 0.0}, {"sample_period": -1e-3}):
-        for model in ("NtsmController", "NtsmControllerC"):
-            single = Single(fmus[model], bad)
-            with pytest.raises(SlaveError, match="fmi2ExitInitializationMode"):
-                single.start()
+_REFUSALS = """
+import json, os, sys
+sys.path.insert(0, sys.argv[2])
+from conftest import Single
+from orchestrator.slave import SlaveError
+refused = []
+for bad in json.loads(sys.argv[3]):
+    try:
+        Single(sys.argv[1], bad).start()
+        refused.append(False)
+    except SlaveError as exc:
+        refused.append("fmi2ExitInitializationMode" in str(exc))
+print(json.dumps(refused), flush=True)
+os._exit(0)  # a pythonfmu FMU left after fmi2Fatal can abort the interpreter's exit (pythonfmu 0.7.0)
+"""
+
+BAD_CONTROLLER_PARAMETERS = [{"sigma": 0.0}, {"r1": 2.0}, {"rbf_nodes": 0}, {"ddqr_source": 7}, {"K2[2]": -1.0},
+                             {"ddqr_source": 1, "ddqr_filter": 0.0}, {"sample_period": -1e-3}, {}]
+
+
+@pytest.mark.parametrize("model", ["NtsmController", "NtsmControllerC"])
+def test_the_c_controller_refuses_what_the_python_one_refuses(fmus, model):
+    # in a process of its own: refused pythonfmu instances are never freed (see slave.py)
+    proc = subprocess.run([sys.executable, "-c", _REFUSALS, str(fmus[model]), str(Path(__file__).parent),
+                           json.dumps(BAD_CONTROLLER_PARAMETERS)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert json.loads(proc.stdout.splitlines()[-1]) == [True] * 7 + [False]  # the defaults start
