@@ -161,8 +161,8 @@ def bench_study(study, overrides: dict, workers: list[int], rounds: int = 2) -> 
             for n in workers:
                 t0 = time.perf_counter()
                 with Engine(n) as eng:  # the cluster's start is part of the study's time
-                    tasks = [pack(study, study.variants[v], overrides, loops.choose("auto"), code_digest())
-                             for v in names]
+                    loop, code, files = loops.choose("auto"), code_digest(), {}
+                    tasks = [pack(study, study.variants[v], overrides, loop, code, files) for v in names]
                     out = Path(tmp) / f"study{n}_{k}"
                     for r in eng.run(tasks):
                         write_back(out, r, out / "timeseries")

@@ -119,7 +119,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _bench(args, console: Console) -> None:
-    if "variants" in _json_keys(args.scenario) or "sweep" in _json_keys(args.scenario):  # a study
+    if {"variants", "sweep"} & _json_keys(args.scenario):  # a study
         from .bench import bench_study
         study = load_study(args.scenario)
         table, notes = bench_study(study, {"stop": args.stop, "step": args.step}, [1, 2], args.runs or 2)

@@ -190,22 +190,23 @@ def code_digest() -> str:
 
 
 def pack(study: Study, variant: Variant, overrides: Mapping[str, Any], loop: str, code: str,
-         files: dict[Path, bytes] | None = None) -> Task:
+         files: dict[Path, tuple[bytes, str]] | None = None) -> Task:
     """The task of one variant (its scenario with every FMU packed in), the results in
     Parquet as well as the study's formats, and the cache key of its content in
     ``origin["key"]``: the document, the FMUs' bytes, the overrides and this code.
-    ``files`` keeps each FMU's bytes read once across a study's tasks."""
+    ``files`` keeps each FMU's bytes and digest, read once across a study's tasks."""
     system = variant_system(study, variant)
     doc = copy.deepcopy(variant.document)
     fmus, digests = {}, {}
     files = {} if files is None else files
     for name, inst in system.instances.items():
         if inst.fmu not in files:
-            files[inst.fmu] = inst.fmu.read_bytes()
-        data = files[inst.fmu]
-        packed = tasks.packed_name(inst.fmu, data)
+            data = inst.fmu.read_bytes()
+            files[inst.fmu] = data, tasks.digest(data)
+        data, sha256 = files[inst.fmu]
+        packed = tasks.packed_name(inst.fmu, sha256)
         doc["instances"][name]["fmu"] = packed
-        fmus[packed], digests[packed] = data, tasks.digest(data)
+        fmus[packed], digests[packed] = data, sha256
     given = {k: v for k, v in overrides.items() if v is not None}
     given["formats"] = list(dict.fromkeys([*(given.get("formats") or system.recording.formats), "parquet"]))
     key = hashlib.sha256(json.dumps({"document": doc, "fmus": digests, "overrides": given, "code": code},

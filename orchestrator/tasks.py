@@ -12,6 +12,7 @@ same bytes on any worker (but ``run.json``'s paths and wall time).
 """
 from __future__ import annotations
 
+import copy
 import hashlib
 import json
 import os
@@ -63,9 +64,9 @@ def digest(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
-def packed_name(path: Path, data: bytes) -> str:
-    """The name of an FMU in a task: its content digest and its file name."""
-    return f"{digest(data)[:16]}_{path.name}"
+def packed_name(path: Path, sha256: str) -> str:
+    """The name of an FMU in a task: its content digest (``sha256``, hex) and its file name."""
+    return f"{sha256[:16]}_{path.name}"
 
 
 def _worker_fmus(fmus: Mapping[str, bytes]) -> Path:
@@ -96,7 +97,7 @@ def run_task(task: Task, fmus: Mapping[str, bytes] | None = None) -> TaskResult:
         work = Path(tempfile.mkdtemp(prefix="teleop_task_"))
     try:
         folder = _worker_fmus(task.fmus if fmus is None else fmus)
-        doc = json.loads(json.dumps(task.document))
+        doc = copy.deepcopy(task.document)
         for inst in doc["instances"].values():
             inst["fmu"] = str(folder / inst["fmu"])
         file = work / task.file_name

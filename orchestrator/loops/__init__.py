@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import ctypes
 import logging
-import time
 from dataclasses import dataclass, field
 from typing import Sequence
 
@@ -98,11 +97,6 @@ class Block:
                 failures.append(exc)
         if failures:
             raise failures[0]
-
-
-def clock() -> float:
-    """The wall clock the hand-over interval is measured on (s)."""
-    return time.monotonic()
 
 
 def choose(name: str) -> str:

@@ -144,15 +144,15 @@ def _ops(plan) -> tuple[ctypes.Array, list[tuple], list[str]]:
         for dst, src in casts_in:
             ops.append(_Op(CAST_IN, -1, None, None, None, len(dst), dst.ctypes.data, src.ctypes.data))
             who.append((CAST_IN, None, ""))
-        for kind, calls in ((SET, sets), (STEP, None), (GET, gets)):
-            if kind == STEP:
-                for fn, comp, slave in steps:
-                    ops.append(_Op(STEP, index(slave), _address(fn), comp, None, 0, None, None))
-                    who.append((STEP, slave, "fmi2DoStep"))
-                continue
-            for fn, (comp, vr, n, buf), name, slave in calls:
-                ops.append(_Op(kind, index(slave), _address(fn), comp, ctypes.addressof(vr), n, _address(buf), None))
-                who.append((kind, slave, name))
+        for fn, (comp, vr, n, buf), name, slave in sets:
+            ops.append(_Op(SET, index(slave), _address(fn), comp, ctypes.addressof(vr), n, _address(buf), None))
+            who.append((SET, slave, name))
+        for fn, comp, slave in steps:
+            ops.append(_Op(STEP, index(slave), _address(fn), comp, None, 0, None, None))
+            who.append((STEP, slave, "fmi2DoStep"))
+        for fn, (comp, vr, n, buf), name, slave in gets:
+            ops.append(_Op(GET, index(slave), _address(fn), comp, ctypes.addressof(vr), n, _address(buf), None))
+            who.append((GET, slave, name))
         for dst, src in casts_out:
             ops.append(_Op(CAST_OUT, -1, None, None, None, len(dst), dst.ctypes.data, src.ctypes.data))
             who.append((CAST_OUT, None, ""))

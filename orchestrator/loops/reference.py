@@ -8,11 +8,13 @@ casts out, each call's status checked; then the row. The native loop
 """
 from __future__ import annotations
 
+from time import monotonic as clock  # the hand-over interval's clock
+
 import numpy as np
 
 from teleopmodels.timebase import TICKS_PER_SECOND, ticks_at_or_after
 
-from . import BLOCK, HANDOVER_SECONDS, Block, ModelTerminated, Stepping, clock
+from . import BLOCK, HANDOVER_SECONDS, Block, ModelTerminated, Stepping
 
 #: The FMI 2.0 status fmi2Discard: a step not done, or (with fmi2Terminated) a model's end.
 FMI2_DISCARD = 2
