@@ -9,9 +9,6 @@ from pathlib import Path
 
 from rich.console import Console
 from rich.markup import escape
-from rich.table import Table
-
-from teleopmodels.timebase import to_seconds
 
 from . import build, container, coupling, loops, ssp, writers
 from .algorithm import RunInterrupted
@@ -19,7 +16,7 @@ from .analysis import comparison
 from .bench import BenchError, bench, loops_to_time
 from .build import BuildError
 from .files import FolderInUse, write_atomically
-from .run import load_system, results_folder, run_scenario, simulate
+from .run import load_system, results_folder, run_scenario
 from .scenario import ScenarioError, with_overrides
 from .slave import SlaveError
 from .study import load_study, run_study, variant_system
