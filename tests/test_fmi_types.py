@@ -26,7 +26,8 @@ def _instance(fmu):
 #: The FMI types other than Real and String each FMU has (checked against the built FMUs below).
 TYPED = {"TwoLinkArm": ["Integer"], "DelayChannel": ["Integer"], "NtsmController": ["Integer"],
          "Ntsm1Controller": ["Integer"], "Ntsm2Controller": ["Integer"], "PdDampingController": [],
-         "PdPlusDampingController": [], "Operator": [], "Environment": ["Boolean"], "Recorder": [],
+         "PdPlusDampingController": [], "WaveController": ["Integer"], "Operator": [], "HandOperator": ["Integer"],
+         "Environment": ["Boolean"], "Recorder": [],
          "TwoLinkArmC": ["Integer"], "OperatorC": [], "EnvironmentC": ["Boolean"],
          "DelayChannelC": ["Integer"], "NtsmControllerC": ["Integer"]}
 

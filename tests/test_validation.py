@@ -34,10 +34,18 @@ _CTRL = CONTRACT["NtsmController"]
 for _m in ("Ntsm1Controller", "Ntsm2Controller", "PdDampingController", "PdPlusDampingController"):
     CONTRACT[_m] = {"inputs": _CTRL["inputs"], "outputs": dict(_CTRL["outputs"])}
 CONTRACT["Ntsm2Controller"]["outputs"].update({"s[1]": "rad", "s[2]": "rad"})
+# the wave-variable controller: the controllers' interface and its wave ports
+CONTRACT["WaveController"] = {"inputs": {**_CTRL["inputs"], "w_in[1]": None, "w_in[2]": None, "E_in": "J"},
+                              "outputs": {**_CTRL["outputs"], "w_out[1]": None, "w_out[2]": None,
+                                          **{f"E_{n}": "J" for n in ("sent", "port", "obs", "pc")}}}
+# the hand: the operator's force on the master tip, from the master's joint state
+CONTRACT["HandOperator"] = {"inputs": CONTRACT["Environment"]["inputs"],
+                            "outputs": {**{f"{n}[{j}]": u for n, u in (("F", "N"), ("x_hand", "m"), ("x_ref", "m"))
+                                           for j in (1, 2)}}}
 TWINS = ("TwoLinkArm", "Operator", "Environment", "DelayChannel", "NtsmController")
 for _c in TWINS:  # each C twin swaps in for its pythonfmu FMU
     CONTRACT[f"{_c}C"] = CONTRACT[_c]
-FEEDTHROUGH = {m: m.removesuffix("C").endswith("Controller") or m.startswith("Environment")
+FEEDTHROUGH = {m: m.removesuffix("C").endswith("Controller") or m.startswith(("Environment", "HandOperator"))
                for m in CONTRACT if m != "Recorder"}
 
 

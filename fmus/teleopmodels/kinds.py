@@ -60,6 +60,21 @@ class ReceivedAcceleration(IntEnum):
     ZERO = 3           #: none
 
 
+class WaveSide(IntEnum):
+    """Which end of the channel a wave-variable controller is."""
+
+    MASTER = 0  #: velocity in, effort out: the channel as an impedance to the master
+    SLAVE = 1   #: effort in, velocity commanded to the slave's local controller
+
+
+class WaveTreatment(IntEnum):
+    """What a wave-variable controller does to the wave it receives (:mod:`teleopmodels.wave`)."""
+
+    NONE = 0        #: the wave as received
+    DELAY_GAIN = 1  #: scaled by sqrt(1 - d') (Lozano, Chopra, Spong 2002)
+    TDPA = 2        #: limited by the time-domain passivity observer and controller
+
+
 K = TypeVar("K", bound=IntEnum)
 
 
