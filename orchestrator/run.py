@@ -9,6 +9,7 @@ run after the step in progress, with every result of the steps so far written.
 """
 from __future__ import annotations
 
+import io
 import json
 import logging
 import signal
@@ -18,6 +19,8 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator, Sequence
+
+import numpy as np
 
 from teleopmodels.timebase import to_seconds
 
@@ -99,7 +102,7 @@ def _stop_on_signals(algorithm: MasterAlgorithm) -> Iterator[None]:
 
 
 #: What a run writes into its folder (and removes, from an earlier run, when it starts).
-RESULT_FILES = ("run.json", "run.log", "metrics.json", "fig*_*.png", "timeseries.*", ".reserve")
+RESULT_FILES = ("run.json", "run.log", "metrics.json", "energy.csv", "fig*_*.png", "timeseries.*", ".reserve")
 #: Bytes a run holds in its results folder (``.reserve``) and gives back when it ends,
 #: so that a full disk still leaves room to say how it ended (run.json, metrics.json).
 RESERVE = 1 << 16
@@ -183,7 +186,11 @@ def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool
                 return None, stats
             result = _write_metrics(out, metrics)
             if table is not None:
-                figures.write_figures(out, system.analysis, *table.table(), table.columns)
+                t, data = table.table()
+                figures.write_figures(out, system.analysis, t, data, table.columns)
+                figures.write_energy_figure(out, *metrics.energy_table())
+                if metrics.contact:
+                    figures.write_contact_figure(out, system.analysis, metrics.contact, t, data, table.columns)
             if not quiet:
                 print_summary(result, stats.steps, stats.wall_time)
             return result, stats
@@ -226,4 +233,8 @@ def _run(algorithm: MasterAlgorithm, out: Path, record: dict, metrics: MetricsOb
 def _write_metrics(out: Path, metrics: MetricsObserver) -> dict:
     result = metrics.result()
     write_atomically(out / "metrics.json", json.dumps(result, indent=2) + "\n")
+    columns, rows = metrics.energy_table()
+    text = io.StringIO()
+    np.savetxt(text, rows, fmt="%.17g", delimiter=",", header=",".join(columns), comments="")
+    write_atomically(out / "energy.csv", text.getvalue())
     return result

@@ -64,6 +64,18 @@ class Instance:
                 return True
         return False
 
+    def value(self, name: str) -> object:
+        """The start value of the variable ``name``: the scenario's, else the model's
+        (as a float, int, bool or str by the variable's type)."""
+        if name in self.parameters:
+            return self.parameters[name][2]
+        var = self.variables[name]
+        if var.type == "Real":
+            return float(var.start)
+        if var.type == "Boolean":
+            return var.start in ("true", "1")
+        return var.start if var.type == "String" else int(var.start)
+
     def outputs(self) -> list[ScalarVariable]:
         """The outputs the master can read: every one but the String ones."""
         return [v for v in self.md.modelVariables if v.causality == "output" and v.type != "String"]
@@ -125,6 +137,13 @@ class System:
     experiment: Experiment
     recording: Recording
     analysis: dict | None
+
+
+#: The variables the metrics read from each analysis role (a plant's link lengths give
+#: its tip, for the operator's and the environment's energy).
+_ANALYSIS_NEEDS = {"controller": ("e[1]", "e[2]", "tau[1]", "tau[2]", "W_norm", "omega_hat"),
+                   "plant": ("q[1]", "q[2]", "dq[1]", "dq[2]"), "channel": ("delay",),
+                   "operator": ("F[1]", "F[2]"), "environment": ("F[1]", "F[2]")}
 
 
 def ticks(file: Path | str, path: str, seconds: float) -> int:
@@ -469,9 +488,17 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
     if analysis:
         roles = [(f"$.analysis.{side}.{role}", name) for side in ("master", "slave")
                  for role, name in analysis[side].items()]
-        if "operator" in analysis:
-            roles.append(("$.analysis.operator", analysis["operator"]))
+        for role in ("operator", "environment"):
+            if role in analysis:
+                roles.append((f"$.analysis.{role}", analysis[role]))
         for path, name in roles:
             if name not in instances:
                 raise ScenarioError(file, path, f"unknown instance '{name}'")
+            role = path.rsplit(".", 1)[1]
+            needs = _ANALYSIS_NEEDS[role] + (("l1", "l2") if role == "plant" and
+                                             ("operator" in analysis or "environment" in analysis) else ())
+            missing = [v for v in needs if v not in instances[name].variables]
+            if missing:
+                raise ScenarioError(file, path, f"the analysis needs the {role} '{name}' to have "
+                                    f"{', '.join(missing)}")
     return System(file, doc.get("description", ""), instances, connections, experiment, recording, analysis)

@@ -5,7 +5,9 @@ variants: hand-written (``variants``) or expanded from a ``sweep``
 (:mod:`.sweep`). A variant changes instances of the base: an entry with ``fmu``
 replaces the instance (so a controller FMU swaps for another with the same
 interface), an entry without it updates the instance's parameters; its
-``experiment`` entries replace the base's. A study-level ``recording`` replaces the
+``experiment`` entries replace the base's. A variant may name a ``base`` of its own,
+another scenario with the same analysis roles (a controller wired differently, such
+as the wave-variable one), which its changes then apply to. A study-level ``recording`` replaces the
 entries of the base's that it gives, for every variant. Every variant is validated as
 a scenario before anything runs; an error names the study file and the JSON path of
 the variant at fault.
@@ -48,6 +50,8 @@ class Variant:
     changed: frozenset[str]
     #: What a sweep set (factor and target -> value; empty for a hand-written variant).
     swept: dict = field(default_factory=dict)
+    #: The scenario file the variant changes (None: the study's base).
+    base: Path | None = None
 
 
 @dataclass(frozen=True)
@@ -104,16 +108,13 @@ def read_study(file: Path | str) -> Study:
     doc = read_json(file)
     check_schema(file, doc, "study.schema.json")
     base = (file.parent / doc["base"]).resolve()
-    base_doc = read_json(base)
-    check_schema(base, base_doc, "scenario.schema.json")
-    if "analysis" not in base_doc:
-        raise ScenarioError(file, "$.base", f"{doc['base']} has no analysis section: a study compares metrics")
-    if "recording" in doc:
-        base_doc["recording"] = {**base_doc.get("recording", {}), **doc["recording"]}
-    base_doc["experiment"].update(doc.get("experiment", {}))
-    variants = {name: Variant(name, spec.get("label", name), _apply(file, base_doc, name, spec),
-                              frozenset(spec.get("instances", {})))
-                for name, spec in doc.get("variants", {}).items()}
+    base_doc = _base_document(file, doc, doc["base"], "$.base")
+    variants = {}
+    for name, spec in doc.get("variants", {}).items():
+        own = (file.parent / spec["base"]).resolve() if "base" in spec else None
+        start = _base_document(file, doc, spec["base"], f"$.variants.{name}.base") if own else base_doc
+        variants[name] = Variant(name, spec.get("label", name), _apply(file, start, name, spec),
+                                 frozenset(spec.get("instances", {})), base=own)
     for v in sweep.expand(file, base_doc, doc.get("sweep", []), lambda: _seed_parameters(base, base_doc)):
         if v.name in variants:
             raise ScenarioError(file, "$.sweep", f"the sweep makes a variant '{v.name}' that already exists")
@@ -137,6 +138,20 @@ def read_study(file: Path | str) -> Study:
     return Study(file, base, doc.get("description", ""), variants, doc.get("figures", []), metric_figures)
 
 
+def _base_document(file: Path, study: dict, name: str, where: str) -> dict:
+    """The scenario ``name`` (relative to the study ``file``) with the study's
+    ``recording`` and ``experiment`` entries applied; it must have an analysis section."""
+    path = (file.parent / name).resolve()
+    doc = read_json(path)
+    check_schema(path, doc, "scenario.schema.json")
+    if "analysis" not in doc:
+        raise ScenarioError(file, where, f"{name} has no analysis section: a study compares metrics")
+    if "recording" in study:
+        doc["recording"] = {**doc.get("recording", {}), **study["recording"]}
+    doc["experiment"].update(study.get("experiment", {}))
+    return doc
+
+
 def _seed_parameters(base: Path, doc: dict) -> list[str]:
     """``instance.seed`` for every instance of the base document whose FMU has a
     parameter named ``seed``."""
@@ -154,17 +169,18 @@ def _seed_parameters(base: Path, doc: dict) -> list[str]:
 def variant_system(study: Study, variant: Variant) -> System:
     """The system of one variant; an error in what the variant changed names the
     study file and the variant's JSON path."""
+    base = variant.base or study.base
     try:
-        return from_document(study.base, variant.document, build.resolve_model)
+        return from_document(base, variant.document, build.resolve_model)
     except ScenarioError as exc:
-        if exc.file != str(study.base):
+        if exc.file != str(base):
             raise
         for inst in variant.changed:
             prefix = f"$.instances.{inst}"
             if exc.path == prefix or exc.path.startswith(prefix + ".") or exc.path.startswith(prefix + "["):
                 raise ScenarioError(study.file, f"$.variants.{variant.name}" + exc.path[1:], exc.message) from None
         raise ScenarioError(study.file, f"$.variants.{variant.name}",
-                            f"on the base {study.base.name}, {exc.path}: {exc.message}") from None
+                            f"on the base {base.name}, {exc.path}: {exc.message}") from None
 
 
 #: Where a study's time series go, one Parquet file per variant (a hive-partitioned dataset).
@@ -212,7 +228,7 @@ def pack(study: Study, variant: Variant, overrides: Mapping[str, Any], loop: str
     key = hashlib.sha256(json.dumps({"document": doc, "fmus": digests, "overrides": given, "code": code},
                                     sort_keys=True).encode()).hexdigest()
     return Task(variant.name, doc, fmus, given, loop, {"study": str(study.file), "variant": variant.name, "key": key},
-                study.base.name, list(sys.argv))
+                (variant.base or study.base).name, list(sys.argv))
 
 
 def _cached(out: Path, task: Task) -> VariantResult | None:

@@ -48,13 +48,14 @@ def test_a_folder_in_use_by_another_run_is_refused(tmp_path, fmus, capsys):
 def test_nothing_of_an_earlier_run_survives_beside_a_new_one(tmp_path, fmus):
     out = tmp_path / "out"
     out.mkdir()
-    for stale in ("metrics.json", "fig5_master_error.png", "timeseries.mat", "timeseries.parquet"):
+    for stale in ("metrics.json", "energy.csv", "fig5_master_error.png", "fig_energy.png", "timeseries.mat",
+                  "timeseries.parquet"):
         (out / stale).write_text("from an earlier run")
     (out / "timeseries.parquet.parts").mkdir()
     (out / "notes.txt").write_text("the user's own")
     assert main(["run", str(PAPER), "--out", str(out), *SHORT]) == 0
-    assert sorted(p.name for p in out.iterdir()) == [".lock", "metrics.json", "notes.txt", "run.json", "run.log",
-                                                     "timeseries.csv"]
+    assert sorted(p.name for p in out.iterdir()) == [".lock", "energy.csv", "metrics.json", "notes.txt", "run.json",
+                                                     "run.log", "timeseries.csv"]
     assert json.loads((out / "metrics.json").read_text())["time_span"] == [0.0, 0.05]
 
 

@@ -160,3 +160,51 @@ def test_a_metric_figure_plots_the_columns_against_a_setting(tmp_path, fmus):
     with pytest.raises(ScenarioError) as err:
         load_study(_study(tmp_path, doc, "bad.json"))
     assert err.value.path == "$.metric_figures[0].against" and "not a number in variant 'h2'" in err.value.message
+
+
+def test_a_variant_with_a_base_of_its_own_is_that_scenario_with_its_changes(fmus):
+    """passivity_compare.json: the wave variants are paper_wave.json (wired otherwise)
+    with the treatment set; the study's other variants stay on paper.json."""
+    study = load_study(SCENARIOS / "passivity_compare.json")
+    tdpa, pd2 = study.variants["wave_tdpa"], study.variants["PD2"]
+    assert tdpa.base == SCENARIOS / "paper_wave.json" and pd2.base is None
+    system = variant_system(study, tdpa)
+    assert system.instances["slave_ctrl"].md.coSimulation.modelIdentifier == "WaveController"
+    assert system.instances["slave_ctrl"].value("treatment") == 2
+    assert system.instances["slave_ctrl"].value("Kp[1]") == 300.0  # kept from paper_wave.json
+    assert any(c.output == "w_out[1]" for c in system.connections)
+    assert variant_system(study, pd2).instances["slave_ctrl"].md.coSimulation.modelIdentifier == "PdPlusDampingController"
+
+
+def test_errors_in_a_variants_own_base_name_the_variant(tmp_path, fmus):
+    doc = json.loads((SCENARIOS / "passivity_compare.json").read_text())
+    for name in list(doc["variants"]):
+        if "base" in doc["variants"][name]:
+            doc["variants"][name]["base"] = str(SCENARIOS / doc["variants"][name]["base"])
+    doc["base"] = str(SCENARIOS / "paper.json")
+    no_analysis = json.loads((SCENARIOS / "paper_wave.json").read_text())
+    no_analysis.pop("analysis")
+    (tmp_path / "bare.json").write_text(json.dumps(no_analysis))
+    doc["variants"]["wave"]["base"] = str(tmp_path / "bare.json")
+    with pytest.raises(ScenarioError) as err:
+        load_study(_study(tmp_path, doc))
+    assert err.value.path == "$.variants.wave.base" and "no analysis section" in err.value.message
+    doc["variants"]["wave"]["base"] = str(SCENARIOS / "paper_wave.json")
+    doc["variants"]["wave"]["instances"]["slave_ctrl"]["parameters"] = {"lam[1]": 1.0}
+    with pytest.raises(ScenarioError) as err:
+        load_study(_study(tmp_path, doc))
+    assert err.value.path == "$.variants.wave.instances.slave_ctrl.parameters['lam[1]']"
+
+
+def test_an_energy_figure_overlays_the_variants_passivity_observers(tmp_path, fmus):
+    doc = json.loads(_short_study(tmp_path).read_text())
+    doc["figures"] = [{"file": "energy.png", "signal": "E_obs", "variants": ["proposed", "PD2"]}]
+    out = tmp_path / "out"
+    assert main(["compare", str(_study(tmp_path, doc)), "--stop", "0.3", "--jobs", "1", "--out", str(out)]) == 0
+    assert (out / "energy.png").read_bytes().startswith(b"\x89PNG")
+    rows = {r["controller"]: r for r in csv.DictReader(open(out / "comparison.csv"))}
+    metrics = json.loads((out / "PD2" / "metrics.json").read_text())
+    assert float(rows["PD2"]["obs_min"]) == metrics["energy"]["block"]["min"]
+    doc["figures"] = [{"file": "e.png", "variants": ["proposed"]}]  # an error figure needs its side
+    with pytest.raises(ScenarioError):
+        load_study(_study(tmp_path, doc, "bad.json"))

@@ -19,7 +19,14 @@ both joints together:
 * peak torque: the largest ``|tau|`` of the four (N m);
 * torque total variation: the sum over the four torques (N m);
 * the final ``omega_hat`` and ``||W_hat||`` and their late slopes: the larger of the
-  two sides' (N m, 1; N m/s, 1/s).
+  two sides' (N m, 1; N m/s, 1/s);
+* energy (:mod:`.energy`): the least and the final value of the communication block's
+  passivity observer ``E_obs`` and the operator's energy into the master (J);
+* contact (:mod:`.contact`, when the environment's wall is on): first contact, the time
+  from it to a stable contact, bounces, contact losses, peak contact force and
+  penetration; per analysis window, the mean operator push and contact force along the
+  normal, their ratio, the RMS of their difference and how deep the master's tip is
+  past the wall's plane.
 """
 from __future__ import annotations
 
@@ -71,6 +78,23 @@ def row(metrics: dict) -> dict[str, float | None]:
         out[f"{name}_final"] = max(side[final] for side in sides)
         slopes = [side["late_slope"][key] for side in sides]
         out[f"{name}_slope"] = None if None in slopes else max(slopes)
+    energy = metrics.get("energy")
+    if energy:
+        out["obs_min"] = energy["block"]["min"]
+        out["obs_final"] = energy["block"]["final"]
+        out["energy_operator"] = energy["operator"]
+    contact = metrics.get("contact")
+    if contact:
+        for key, column in (("first_contact", "first_contact"), ("time_to_stable_contact", "stable_after"),
+                            ("bounces", "bounces"), ("contact_losses", "losses"),
+                            ("peak_contact_force", "peak_fe"), ("peak_penetration", "peak_pen")):
+            out[column] = contact[key]
+        for w, m in contact["windows"].items():
+            out[f"fh_{w}"] = m["mean_operator_force"]
+            out[f"fe_{w}"] = m["mean_contact_force"]
+            out[f"ratio_{w}"] = m["force_ratio"]
+            out[f"ftrack_{w}"] = m["rms_force_tracking_error"]
+            out[f"depth_{w}"] = m["mean_master_depth"]
     return out
 
 
@@ -91,6 +115,20 @@ _HEADINGS = {
     "rms_tau": ("RMS tau{}", "RMS tau{}", "N m"),
     "peak_tau": ("peak abs(tau){}", "peak |tau|{}", "N m"),
     "tv_tau": ("TV tau{}", "TV tau{}", "N m"),
+    "obs_min": ("least E_obs{}", "min E_obs{}", "J"),
+    "obs_final": ("final E_obs{}", "E_obs end{}", "J"),
+    "energy_operator": ("operator's energy in{}", "E operator{}", "J"),
+    "first_contact": ("first contact{}", "contact at{}", "s"),
+    "stable_after": ("stable contact after{}", "stable after{}", "s"),
+    "bounces": ("bounces{}", "bounces{}", "1"),
+    "losses": ("contact losses{}", "losses{}", "1"),
+    "peak_fe": ("peak contact force{}", "peak f_e{}", "N"),
+    "peak_pen": ("peak penetration{}", "peak pen.{}", "m"),
+    "fh_": ("mean operator push {} s", "f_h {}", "N"),
+    "fe_": ("mean contact force {} s", "f_e {}", "N"),
+    "ratio_": ("f_e / f_h {} s", "f_e/f_h {}", "1"),
+    "ftrack_": ("RMS f_h - f_e {} s", "RMS f_h-f_e {}", "N"),
+    "depth_": ("master's mean depth past the wall {} s", "master depth {}", "m"),
 }
 
 
@@ -138,6 +176,23 @@ def write_table(out: Path, rows: Sequence[tuple[str, dict]], title: str) -> None
 
 
 _SIGNALS = {"e": ("synchronization error", "rad"), "tau": ("control torque", "N m")}
+
+
+def write_energy_figure(path: Path, spec: dict, labels: dict[str, str], folders: dict[str, Path]) -> None:
+    """The communication block's passivity observer ``E_obs`` of each variant in
+    ``spec``, read from its ``energy.csv`` (the least value in each bucket)."""
+    fig, ax = plt.subplots(figsize=(7.5, 4.0))
+    for name in spec["variants"]:
+        data = np.genfromtxt(folders[name] / "energy.csv", delimiter=",", names=True)
+        ax.plot(data["time"], data["E_obs_min"], label=labels[name], lw=0.9)
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("$E_{obs}$ (J)")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title(spec.get("title", "Passivity observer of the communication block (negative: active)"))
+    fig.tight_layout()
+    save_png(fig, path)
 
 
 def write_figure(path: Path, spec: dict, labels: dict[str, str], series: dict[str, dict[str, np.ndarray]]) -> None:
@@ -227,8 +282,10 @@ def write_comparison(out: Path, title: str, labels: dict[str, str], figures: Seq
             write_metric_figure(out / spec["file"], spec, xs, by_name)
     skipped = []
     for spec in figures:
-        if all(name in ok for name in spec["variants"]):
-            write_figure(out / spec["file"], spec, labels, {name: ok[name].series for name in spec["variants"]})
-        else:
+        if not all(name in ok for name in spec["variants"]):
             skipped.append(spec["file"])
+        elif spec.get("signal") == "E_obs":
+            write_energy_figure(out / spec["file"], spec, labels, {name: out / name for name in spec["variants"]})
+        else:
+            write_figure(out / spec["file"], spec, labels, {name: ok[name].series for name in spec["variants"]})
     return rows, skipped

@@ -27,8 +27,9 @@ def columns(analysis: dict) -> list[str]:
     """The outputs (``instance.variable``) the figures plot."""
     m, s = analysis["master"], analysis["slave"]
     names = [f"{s['channel']}.delay", f"{m['channel']}.delay"]
-    if analysis.get("operator"):
-        names += [f"{analysis['operator']}.F[1]", f"{analysis['operator']}.F[2]"]
+    for role in ("operator", "environment"):
+        if analysis.get(role):
+            names += [f"{analysis[role]}.F[1]", f"{analysis[role]}.F[2]"]
     for side in (m, s):
         names += [f"{side['plant']}.q[{j}]" for j in (1, 2)]
     for side in (m, s):
@@ -85,3 +86,58 @@ def write_figures(out: Path, analysis: dict, t: np.ndarray, data: np.ndarray,
               [(f"{s['controller']}.tau[{j}]", f"$\\tau_{{s{j}}}$") for j in (1, 2)]], panels=2),
     ]
     return paths
+
+
+def write_energy_figure(out: Path, columns: Sequence[str], data: np.ndarray) -> Path:
+    """fig_energy.png from energy.csv's table: the port energies, and the passivity
+    observer of the communication block (its range in each bucket, shaded)."""
+    col = {c: i for i, c in enumerate(columns)}
+    t = data[:, col["time"]]
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.5, 6.0), sharex=True)
+    for name, label in (("operator", "operator -> master"), ("environment", "environment -> slave"),
+                        ("master_controller", "master controller -> arm"),
+                        ("slave_controller", "slave controller -> arm")):
+        top.plot(t, data[:, col[f"{name}_max"]], lw=1.0, label=label)
+    top.set_ylabel("energy (J)")
+    top.set_title("Energy through the ports")
+    low, high = data[:, col["E_obs_min"]], data[:, col["E_obs_max"]]
+    bottom.fill_between(t, low, high, color="C0", alpha=0.5, lw=0.0)
+    bottom.plot(t, high, color="C0", lw=0.8, label="$E_{obs}$ of the communication block")
+    bottom.axhline(0.0, color="k", lw=0.6)
+    bottom.set_ylabel("$E_{obs}$ (J)")
+    bottom.set_xlabel("time (s)")
+    bottom.set_title("Passivity observer (negative: the block has generated energy)")
+    return _finish(fig, (top, bottom), out / "fig_energy.png")
+
+
+def write_contact_figure(out: Path, analysis: dict, meter, t: np.ndarray, data: np.ndarray,
+                         columns: Sequence[str]) -> Path:
+    """fig_contact.png: the forces along the wall normal and the penetration, from the
+    recorded rows; ``meter`` (a :class:`~.contact.ContactMeter`) gives the wall."""
+    col = {c: i for i, c in enumerate(columns)}
+
+    def pair(inst: str, name: str) -> np.ndarray:
+        return data[:, [col[f"{inst}.{name}[{j}]"] for j in (1, 2)]]
+
+    f_h = pair(analysis["operator"], "F") if analysis.get("operator") else None
+    pen, f_e, f_h = meter.normal(pair(analysis["slave"]["plant"], "q"), pair(analysis["environment"], "F"), f_h)
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.5, 5.5), sharex=True)
+    top.plot(t, f_h, lw=1.0, label="operator's push $f_h$")
+    top.plot(t, np.where(pen > 0.0, f_e, 0.0), lw=1.0, label="contact force $f_e$")
+    top.set_ylabel("force along the normal (N)")
+    top.set_title("Force at the wall and force the operator feels")
+    bottom.plot(t, 1e3 * np.maximum(pen, 0.0), lw=1.0, color="C2")
+    bottom.set_ylabel("penetration (mm)")
+    bottom.set_xlabel("time (s)")
+    return _finish(fig, (top, bottom), out / "fig_contact.png")
+
+
+def _finish(fig, axes, path: Path) -> Path:
+    """Grid every panel, a legend where there are labelled curves, and save."""
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    save_png(fig, path)
+    return path

@@ -17,7 +17,7 @@ adaptation has levelled off.
 """
 from __future__ import annotations
 
-from math import inf, nan, sqrt
+from math import inf, sqrt
 from typing import Mapping
 
 import numpy as np
@@ -25,6 +25,9 @@ import numpy as np
 from teleopmodels.timebase import to_seconds
 
 from ..observers.blocks import FixedBlocks
+from .contact import ContactMeter
+from .energy import EnergyMeter, Side
+from .accumulators import Slope, Threshold, TotalVariation, WindowIntegral, WindowPeak, WindowRange
 from ..scenario import System
 
 SIDES = ("master", "slave")
@@ -37,151 +40,13 @@ QUIET_AFTER = 2.0
 LATE = 5.0
 
 
-class WindowIntegral:
-    """The trapezoid integral of a signal over the samples in ``[a, b]``, block by
-    block (the last sample of a block joins the first of the next)."""
-
-    def __init__(self, a: float = -inf, b: float = inf) -> None:
-        self.a, self.b = a, b
-        self.integral, self.first, self.last = 0.0, None, None
-        self._y_last = 0.0
-
-    def add(self, t: np.ndarray, y: np.ndarray) -> None:
-        m = (t >= self.a) & (t <= self.b)
-        if not m.any():
-            return
-        tw, yw = t[m], y[m]
-        if self.last is not None:
-            tw, yw = np.concatenate(([self.last], tw)), np.concatenate(([self._y_last], yw))
-        else:
-            self.first = float(tw[0])
-        self.integral += float(np.trapezoid(yw, tw))
-        self.last, self._y_last = float(tw[-1]), float(yw[-1])
-
-    def mean(self) -> float:
-        """The time average over the window; NaN with fewer than two samples."""
-        if self.first is None or self.last == self.first:
-            return nan
-        return self.integral / (self.last - self.first)
-
-
-class WindowPeak:
-    """The largest ``|x|`` over the samples in ``[a, b]`` (NaN if none)."""
-
-    def __init__(self, a: float, b: float) -> None:
-        self.a, self.b, self.peak = a, b, nan
-
-    def add(self, t: np.ndarray, x: np.ndarray) -> None:
-        m = (t >= self.a) & (t <= self.b)
-        if m.any():
-            block = float(np.abs(x[m]).max())
-            self.peak = block if self.peak != self.peak else max(self.peak, block)
-
-
-class Threshold:
-    """When ``|x|`` is first below ``threshold`` (reaching time), and the time after
-    which it stays below it to the end (settling time: the first sample after the
-    last one at or above it; the start if there is none; ``None`` if the last is)."""
-
-    def __init__(self, threshold: float) -> None:
-        self.threshold = threshold
-        self.reaching: float | None = None
-        self._start: float | None = None
-        self._settle: float | None = None
-        self._above_at_end = False
-
-    def add(self, t: np.ndarray, x: np.ndarray) -> None:
-        if self._start is None:
-            self._start = float(t[0])
-            self._settle = self._start
-        above = np.abs(x) >= self.threshold
-        if self.reaching is None:
-            below = np.flatnonzero(~above)
-            if len(below):
-                self.reaching = float(t[below[0]])
-        hits = np.flatnonzero(above)
-        if self._above_at_end:  # the previous block ended above: its settling candidate is here
-            self._settle = float(t[0])
-        if len(hits):
-            last = hits[-1]
-            self._above_at_end = last == len(t) - 1
-            if not self._above_at_end:
-                self._settle = float(t[last + 1])
-        elif self._above_at_end:
-            self._above_at_end = False
-
-    @property
-    def settling(self) -> float | None:
-        return None if self._above_at_end else self._settle
-
-
-class WindowRange:
-    """The peak-to-peak range ``max x - min x`` over the samples in ``[a, b]`` (NaN if none)."""
-
-    def __init__(self, a: float, b: float) -> None:
-        self.a, self.b, self.low, self.high = a, b, inf, -inf
-
-    def add(self, t: np.ndarray, x: np.ndarray) -> None:
-        m = (t >= self.a) & (t <= self.b)
-        if m.any():
-            self.low, self.high = min(self.low, float(x[m].min())), max(self.high, float(x[m].max()))
-
-    @property
-    def range(self) -> float:
-        return self.high - self.low if self.high >= self.low else nan
-
-
-class Slope:
-    """``(x(t_last) - x(t_a)) / (t_last - t_a)``, ``t_a`` the first sample at or after
-    ``a``: the average rate of change from ``a`` to the end (None before two samples)."""
-
-    def __init__(self, a: float) -> None:
-        self.a = a
-        self._first: tuple[float, float] | None = None
-        self._last: tuple[float, float] | None = None
-
-    def add(self, t: np.ndarray, x: np.ndarray) -> None:
-        m = np.flatnonzero(t >= self.a)
-        if not len(m):
-            return
-        if self._first is None:
-            self._first = (float(t[m[0]]), float(x[m[0]]))
-        self._last = (float(t[-1]), float(x[-1]))
-
-    @property
-    def value(self) -> float | None:
-        if self._first is None or self._last[0] == self._first[0]:
-            return None
-        return (self._last[1] - self._first[1]) / (self._last[0] - self._first[0])
-
-
-class TotalVariation:
-    """Sum of ``|x[k+1] - x[k]|`` over the run: how much a signal moves, chattering
-    included."""
-
-    def __init__(self) -> None:
-        self.value, self._last = 0.0, None
-
-    def add(self, x: np.ndarray) -> None:
-        if self._last is not None:
-            x = np.concatenate(([self._last], x))
-        self.value += float(np.abs(np.diff(x)).sum())
-        self._last = float(x[-1])
-
-
 def operator_windows(system: System, operator: str) -> list[tuple[float, float]]:
     """The force windows ``[start, end)`` of the operator's active pulses (s)."""
     inst = system.instances[operator]
-
-    def value(name: str) -> float:
-        if name in inst.parameters:
-            return float(inst.parameters[name][2])
-        return float(inst.variables[name].start)
-
     windows = []
     i = 1
     while f"start[{i}]" in inst.variables:
-        a, b = value(f"start[{i}]"), value(f"end[{i}]")
+        a, b = float(inst.value(f"start[{i}]")), float(inst.value(f"end[{i}]"))
         if b > a:
             windows.append((a, b))
         i += 1
@@ -256,6 +121,12 @@ class MetricsObserver:
         self.needs = tuple(f"{ctrl}.{name}" for ctrl in self._controllers.values()
                            for name in [f"e[{j}]" for j in JOINTS] + [f"tau[{j}]" for j in JOINTS] + ["W_norm", "omega_hat"])
         self.needs += tuple(f"{plant}.{name}[{j}]" for plant in self._plants.values() for name in ("q", "dq") for j in JOINTS)
+        self._operator, self._environment = an.get("operator"), an.get("environment")
+        self.needs += tuple(f"{inst}.F[{j}]" for inst in (self._operator, self._environment) if inst for j in JOINTS)
+        self._energy = EnergyMeter(*(_side(system, self._plants[s], self._controllers[s]) for s in SIDES),
+                                   start, stop, bool(self._operator), bool(self._environment))
+        self.contact = _contact_meter(system, self._environment, self._extra, self._energy.master) \
+            if self._environment else None
         self._joints = {(side, j): _Joint(self._extra, self._forces, self._threshold, self._quiet)
                         for side in SIDES for j in JOINTS}
         self._slopes = {(side, name): Slope(self._late) for side in SIDES for name in ("omega_hat", "W_norm")}
@@ -281,6 +152,16 @@ class MetricsObserver:
                       rows[:, col[f"{plant}.q[{j}]"]], rows[:, col[f"{plant}.dq[{j}]"]])
         for (side, name), slope in self._slopes.items():
             slope.add(t, rows[:, col[f"{self._controllers[side]}.{name}"]])
+
+        def pair(inst: str | None, name: str) -> np.ndarray | None:
+            return rows[:, [col[f"{inst}.{name}[{j}]"] for j in JOINTS]] if inst else None
+
+        qm, qs = pair(self._plants["master"], "q"), pair(self._plants["slave"], "q")
+        f_h, f_e = pair(self._operator, "F"), pair(self._environment, "F")
+        self._energy.add(t, qm, qs, pair(self._controllers["master"], "tau"), pair(self._controllers["slave"], "tau"),
+                         f_h, f_e)
+        if self.contact:
+            self.contact.add(t, qs, f_e, f_h, qm)
         self._t1, self._last = float(t[-1]), rows[-1].copy()
 
     def on_end(self, error: BaseException | None) -> None:
@@ -325,4 +206,32 @@ class MetricsObserver:
                                   "final_omega_hat": float(self._last[self._col[f"{ctrl}.omega_hat"]]),
                                   "late_slope": {name: self._slopes[(side, name)].value
                                                  for name in ("omega_hat", "W_norm")}}
+        out["energy"] = self._energy.result()
+        if self.contact:
+            out["contact"] = self.contact.result()
         return out
+
+    def energy_table(self) -> tuple[list[str], np.ndarray]:
+        """energy.csv's columns and rows (:meth:`.energy.EnergyMeter.table`)."""
+        return self._energy.table()
+
+
+def _side(system: System, plant: str, controller: str) -> Side:
+    """A side's tip geometry (its plant's link lengths) and its controller's nominal
+    gravity model (``z_nom[1..5]``, ``g``; none if it has not those parameters)."""
+    p, c = system.instances[plant], system.instances[controller]
+    names = [f"z_nom[{i}]" for i in range(1, 6)]
+    has = all(n in c.variables for n in names + ["g"])
+    return Side(float(p.value("l1")), float(p.value("l2")),
+                tuple(float(c.value(n)) for n in names) if has else None, float(c.value("g")) if has else 0.0)
+
+
+def _contact_meter(system: System, environment: str, windows: list[tuple[float, float]],
+                   master: Side) -> ContactMeter | None:
+    """The contact statistics of an environment whose ``wall`` is on (None otherwise);
+    ``master`` gives the master's tip."""
+    env = system.instances[environment]
+    if "wall" not in env.variables or not env.value("wall"):
+        return None
+    return ContactMeter((float(env.value("n[1]")), float(env.value("n[2]"))), float(env.value("c")),
+                        float(env.value("l1")), float(env.value("l2")), windows, (master.l1, master.l2))
