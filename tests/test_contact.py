@@ -82,6 +82,15 @@ def test_the_contact_scenario_reports_contact_and_a_passive_wall(tmp_path, fmus)
     assert (tmp_path / "wall" / "fig_contact.png").is_file() and (tmp_path / "wall" / "fig_energy.png").is_file()
     header = (tmp_path / "wall" / "energy.csv").read_text().splitlines()[0]
     assert header.startswith("time,E_obs_min,E_obs_max,operator_min")
+    from rich.console import Console
+
+    from orchestrator.analysis.summary import print_summary
+
+    console = Console(record=True, width=200)
+    print_summary(metrics, 1, 1.0, console)
+    text = console.export_text()
+    assert f"contact: first at {c['first_contact']:.3f} s" in text
+    assert f"least {metrics['energy']['block']['min']:.4g}" in text
 
 
 def test_an_analysis_role_without_the_variables_the_metrics_read_is_refused(fmus):

@@ -111,8 +111,11 @@ def _law(side: int, treatment: int, b, kp, kv, z, g, q, dq, qd, w_in, d_rate):
     return g0 + f, (b * dqd - f) / np.sqrt(2 * b), dqd
 
 
-@pytest.mark.parametrize("side,treatment", [(0, 0), (0, 1), (1, 0), (1, 1)])
+@pytest.mark.parametrize("side,treatment", [(0, 0), (0, 1), (0, 2), (1, 0), (1, 1), (1, 2)])
 def test_the_wave_controller_fmu_evaluates_its_law(fmus, side, treatment):
+    """Random inputs at a 1 ms step against numpy; with the passivity controller, the
+    wave limited by a re-implementation of its rule from the energy that has arrived
+    (``E_in``, growing at random) and its observer and dissipation outputs."""
     b, kp, kv = (12.0, 30.0), (150.0, 250.0), (10.0, 40.0)
     z, g = (2.5, 0.7, 0.8, 3.0, 0.8), 9.8
     params = {"side": side, "treatment": treatment, "b[1]": b[0], "b[2]": b[1], "Kp[1]": kp[0], "Kp[2]": kp[1],
@@ -124,19 +127,27 @@ def test_the_wave_controller_fmu_evaluates_its_law(fmus, side, treatment):
     qd = np.array(q0)  # the commanded position starts at the slave's
     dqd = np.zeros(2)
     h = 1e-3
+    energy_in = booked = dissipated = 0.0
     try:
-        for k in range(1, 40):
+        for k in range(1, 60):
             q, dq, w_in = RNG.normal(0, 0.5, 2), RNG.normal(0, 1, 2), RNG.normal(0, 2, 2)
             d_rate = RNG.uniform(-0.4, 0.4)
+            energy_in += RNG.exponential(2e-3)
             fmu.set_many({"q[1]": q[0], "q[2]": q[1], "dq[1]": dq[0], "dq[2]": dq[1], "w_in[1]": w_in[0],
-                          "w_in[2]": w_in[1], "delay_rate": d_rate, "qr[1]": 0.1, "qr[2]": 0.2})
-            t = k * h
-            fmu.step_to(t)
+                          "w_in[2]": w_in[1], "delay_rate": d_rate, "qr[1]": 0.1, "qr[2]": 0.2, "E_in": energy_in})
+            fmu.step_to(k * h)
             qd = qd + h * dqd
-            tau, w_out, dqd = _law(side, treatment, b, kp, kv, z, g, q, dq, qd, w_in, d_rate)
+            if treatment == 2:  # let out over the next h only what has arrived and is not let out yet
+                wanted = 0.5 * h * float(w_in @ w_in)
+                left = energy_in - booked
+                scale = 0.0 if left <= 0 else min(1.0, np.sqrt(left / wanted))
+                w_in, booked, dissipated = w_in * scale, booked + wanted * scale ** 2, dissipated + wanted * (1 - scale ** 2)
+                assert fmu.get("E_obs", "E_pc") == pytest.approx([energy_in - booked, dissipated], rel=1e-12, abs=1e-15)
+            tau, w_out, dqd = _law(side, treatment if treatment < 2 else 0, b, kp, kv, z, g, q, dq, qd, w_in, d_rate)
             got = fmu.get("tau[1]", "tau[2]", "w_out[1]", "w_out[2]", "e[1]", "e[2]")
             np.testing.assert_allclose(got[:4], [*tau, *w_out], rtol=1e-12, atol=1e-12)
             np.testing.assert_allclose(got[4:], [q[0] - 0.1, q[1] - 0.2], rtol=0, atol=1e-15)
+        assert treatment != 2 or 0.0 < dissipated  # the controller did limit
     finally:
         fmu.close()
 

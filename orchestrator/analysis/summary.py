@@ -4,6 +4,9 @@ from __future__ import annotations
 from rich.console import Console
 from rich.table import Table
 
+#: Energy (J) below which a negative passivity observer is the sums' rounding, not activity.
+ROUNDING = 1e-9
+
 
 def print_summary(metrics: dict, steps: int, wall_time: float, console: Console | None = None) -> None:
     """Print the run's synchronization and torque metrics (``metrics.json``'s content)
@@ -39,6 +42,26 @@ def print_summary(metrics: dict, steps: int, wall_time: float, console: Console 
     a, b = metrics["late_window"]
     slopes = ", ".join(f"{side} {_rate(info['late_slope']['omega_hat'])}" for side, info in metrics["sides"].items())
     console.print(f"omega_hat slope over {a:g}-{b:g} s (N m/s): {slopes}")
+    energy = metrics.get("energy")
+    if energy:
+        ports = [f"{name} {energy[key]:.4g}" for name, key in (("operator -> master", "operator"),
+                                                                 ("environment -> slave", "environment"))
+                 if energy[key] is not None]
+        ports += [f"{side} controller -> arm {value:.4g}" for side, value in energy["controllers"].items()]
+        block = energy["block"]
+        console.print(f"energy (J): {', '.join(ports)}; passivity observer of the communication block: "
+                      f"least {block['min']:.4g} at {block['min_time']:.4g} s, final {block['final']:.4g}"
+                      + (" (active: it generated energy)" if block["min"] < -ROUNDING else " (passive)"))
+    contact = metrics.get("contact")
+    if contact:
+        console.print(f"contact: first at {time(contact['first_contact'])} s, stable at "
+                      f"{time(contact['stable_contact'])} s after {contact['bounces']} bounces, "
+                      f"{contact['contact_losses']} losses, peak force {contact['peak_contact_force']:.4g} N, "
+                      f"peak penetration {1e3 * contact['peak_penetration']:.3g} mm")
+        for w, m in contact["windows"].items():
+            console.print(f"  {w} s: operator's push {m['mean_operator_force']:.4g} N, contact force "
+                          f"{m['mean_contact_force']:.4g} N, RMS difference {m['rms_force_tracking_error']:.4g} N, "
+                          f"master {100 * m['mean_master_depth']:.3g} cm past the wall")
 
 
 def _rate(value: float | None) -> str:
