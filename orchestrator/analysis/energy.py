@@ -79,9 +79,12 @@ class Envelope:
         self.high = np.full(BUCKETS, -np.inf)
 
     def add(self, t: np.ndarray, x: np.ndarray) -> None:
+        """Samples in time order (so each bucket's are one run of them)."""
         k = np.clip(((t - self.start) / self.width).astype(np.intp), 0, BUCKETS - 1)
-        np.minimum.at(self.low, k, x)
-        np.maximum.at(self.high, k, x)
+        starts = np.flatnonzero(np.concatenate(([True], k[1:] != k[:-1])))
+        b = k[starts]
+        self.low[b] = np.minimum(self.low[b], np.minimum.reduceat(x, starts))
+        self.high[b] = np.maximum(self.high[b], np.maximum.reduceat(x, starts))
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Bucket centres (s), lows and highs."""
