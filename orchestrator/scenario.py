@@ -139,8 +139,7 @@ class System:
     analysis: dict | None
 
 
-#: The variables the metrics read from each analysis role (a plant's link lengths give
-#: its tip, for the operator's and the environment's energy).
+#: The outputs the metrics read from each analysis role.
 _ANALYSIS_NEEDS = {"controller": ("e[1]", "e[2]", "tau[1]", "tau[2]", "W_norm", "omega_hat"),
                    "plant": ("q[1]", "q[2]", "dq[1]", "dq[2]"), "channel": ("delay",),
                    "operator": ("F[1]", "F[2]"), "environment": ("F[1]", "F[2]")}
@@ -494,11 +493,11 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
         for path, name in roles:
             if name not in instances:
                 raise ScenarioError(file, path, f"unknown instance '{name}'")
-            role = path.rsplit(".", 1)[1]
-            needs = _ANALYSIS_NEEDS[role] + (("l1", "l2") if role == "plant" and
-                                             ("operator" in analysis or "environment" in analysis) else ())
-            missing = [v for v in needs if v not in instances[name].variables]
+            role, variables = path.rsplit(".", 1)[1], instances[name].variables
+            missing = [v for v in _ANALYSIS_NEEDS[role] if v not in variables or variables[v].causality != "output"]
+            if role == "plant" and ("operator" in analysis or "environment" in analysis):
+                missing += [v for v in ("l1", "l2") if v not in variables]  # its tip, for the ports' energy
             if missing:
                 raise ScenarioError(file, path, f"the analysis needs the {role} '{name}' to have "
-                                    f"{', '.join(missing)}")
+                                    f"{', '.join(missing)} (outputs; l1, l2 its link lengths)")
     return System(file, doc.get("description", ""), instances, connections, experiment, recording, analysis)

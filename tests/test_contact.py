@@ -101,4 +101,4 @@ def test_an_analysis_role_without_the_variables_the_metrics_read_is_refused(fmus
     with pytest.raises(ScenarioError) as err:
         from_document(SCENARIOS / "wall_contact.json", doc, build.resolve_model)
     assert err.value.path == "$.analysis.environment"
-    assert "needs the environment 'channel_ms' to have F[1], F[2]" in err.value.message
+    assert "needs the environment 'channel_ms' to have F[1], F[2] (outputs" in err.value.message

@@ -119,7 +119,8 @@ BAD_INPUT = {
     "a Real parameter that is not finite": (lambda d: d["instances"]["master_plant"]["parameters"].update({"m1": 1e400}),
                                             "$", "Infinity is not a number JSON knows"),
     "an analysis role naming the wrong instance": (lambda d: d["analysis"]["master"].update({"controller": "master_plant"}),
-                                                   "$.analysis", "is needed (recording or analysis) but is no output of a number type"),
+                                                   "$.analysis.master.controller",
+                                                   "needs the controller 'master_plant' to have e[1], e[2], tau[1], tau[2]"),
 }
 
 
