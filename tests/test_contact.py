@@ -29,16 +29,16 @@ def _history():
     qs = np.column_stack((np.arcsin(y / (L1 + L2)), np.zeros(len(k))))
     f_e = np.column_stack((np.zeros(len(k)), np.where(inside, 10.0, 0.0)))
     f_h = np.column_stack((np.zeros(len(k)), np.full(len(k), -12.0)))
-    qm = np.column_stack((np.arcsin((y - 0.01) / (L1 + L2)), np.zeros(len(k))))  # the master 1 cm deeper
-    return t, qs, f_e, f_h, qm
+    xm = np.column_stack((np.full(len(k), 0.5), y - 0.01))  # the master's tip 1 cm deeper
+    return t, qs, f_e, f_h, xm
 
 
 @pytest.mark.parametrize("block", [4001, 1000, 37, 1])
 def test_the_contact_meter_finds_the_bounces_and_the_stable_contact(block):
     meter = ContactMeter((0.0, -1.0), C, L1, L2, [(1.6, 2.9), (0.0, 4.0)])
-    t, qs, f_e, f_h, qm = _history()
+    t, qs, f_e, f_h, xm = _history()
     for a in range(0, len(t), block):
-        meter.add(t[a:a + block], qs[a:a + block], f_e[a:a + block], f_h[a:a + block], qm[a:a + block])
+        meter.add(t[a:a + block], qs[a:a + block], f_e[a:a + block], f_h[a:a + block], xm[a:a + block])
     r = meter.result()
     assert r["first_contact"] == 1.0 and r["stable_contact"] == 1.5
     assert r["time_to_stable_contact"] == pytest.approx(0.5)

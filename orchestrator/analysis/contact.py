@@ -18,7 +18,7 @@ contacts before it are *bounces*; a *contact loss* is every end of contact.
 """
 from __future__ import annotations
 
-from math import inf, nan, sqrt
+from math import nan, sqrt
 
 import numpy as np
 
@@ -36,13 +36,12 @@ class ContactMeter:
     """Contact statistics of one run over the whole of it and over ``windows``."""
 
     def __init__(self, normal: tuple[float, float], offset: float, l1: float, l2: float,
-                 windows: list[tuple[float, float]], master: tuple[float, float] | None = None) -> None:
-        """The wall ``n . x >= offset``, the slave's link lengths (the Environment's),
-        the analysis windows, and the master's link lengths (default: the slave's)."""
+                 windows: list[tuple[float, float]]) -> None:
+        """The wall ``n . x >= offset``, the slave's link lengths (the Environment's) and
+        the analysis windows."""
         norm = sqrt(normal[0] ** 2 + normal[1] ** 2)
         self.n = np.array([normal[0] / norm, normal[1] / norm])
         self.c, self.l1, self.l2 = offset, l1, l2
-        self.master = master or (l1, l2)
         self.first: float | None = None
         self.stable: float | None = None
         self.bounces = 0
@@ -51,7 +50,6 @@ class ContactMeter:
         self.peak_penetration = 0.0
         self._onset: float | None = None  # start of the current contact
         self._in = False
-        self._last_t = -inf
         self._windows = {w: {name: WindowIntegral(*w) for name in _AVERAGES} for w in windows}
 
     def normal(self, qs: np.ndarray, f_e: np.ndarray, f_h: np.ndarray | None) -> tuple[np.ndarray, ...]:
@@ -61,11 +59,11 @@ class ContactMeter:
         return tip(self.l1, self.l2, qs) @ self.n - self.c, -(f_e @ self.n), fh
 
     def add(self, t: np.ndarray, qs: np.ndarray, f_e: np.ndarray, f_h: np.ndarray | None,
-            qm: np.ndarray | None = None) -> None:
+            xm: np.ndarray | None = None) -> None:
         """Rows of one block: the slave's joint positions, the environment's and the
-        operator's tip forces, the master's joint positions (None: the depth is 0)."""
+        operator's tip forces, the master's tip positions (None: the depth is 0)."""
         pen, fe, fh = self.normal(qs, f_e, f_h)
-        depth = tip(*self.master, qm) @ self.n - self.c if qm is not None else np.zeros(len(t))
+        depth = xm @ self.n - self.c if xm is not None else np.zeros(len(t))
         inside = pen > 0.0
         if inside.any():
             self.peak_force = max(self.peak_force, float(fe[inside].max()))
@@ -80,8 +78,7 @@ class ContactMeter:
             else:
                 self._end(float(t[k]))
         self._in = bool(inside[-1])
-        self._last_t = float(t[-1])
-        if self._in and self.stable is None and self._last_t - self._onset >= STABLE:
+        if self._in and self.stable is None and float(t[-1]) - self._onset >= STABLE:
             self.stable = self._onset
         fe_in = np.where(inside, fe, 0.0)
         signals = {"operator_force": fh, "contact_force": fe_in, "force_tracking_error_sq": (fh - fe_in) ** 2,

@@ -94,11 +94,9 @@ class Envelope:
 
 
 @dataclass(frozen=True)
-class Side:
-    """One side's geometry and its controller's nominal gravity model."""
+class GravityModel:
+    """A side's controller's nominal gravity model (``z_nom``, ``g``; ``z_nom`` None: none)."""
 
-    l1: float
-    l2: float
     z_nom: Z | None
     g: float
 
@@ -110,7 +108,7 @@ SERIES = ("E_obs", "operator", "environment", "master_controller", "slave_contro
 class EnergyMeter:
     """Port energies and the block's passivity observer of one run, block by block."""
 
-    def __init__(self, master: Side, slave: Side, start: float, stop: float,
+    def __init__(self, master: GravityModel, slave: GravityModel, start: float, stop: float,
                  operator: bool, environment: bool) -> None:
         self.master, self.slave = master, slave
         self.operator, self.environment = operator, environment
@@ -119,9 +117,10 @@ class EnergyMeter:
         self.obs_min, self.obs_min_time, self.obs = 0.0, start, 0.0
 
     def add(self, t: np.ndarray, qm: np.ndarray, qs: np.ndarray, tau_m: np.ndarray, tau_s: np.ndarray,
-            f_h: np.ndarray | None, f_e: np.ndarray | None) -> None:
-        """Rows of one block: joint positions and controller torques of both sides
-        (rows of two), the operator's and the environment's tip forces (or None)."""
+            f_h: np.ndarray | None, xm: np.ndarray | None, f_e: np.ndarray | None, xs: np.ndarray | None) -> None:
+        """Rows of one block (rows of two): joint positions and controller torques of
+        both sides, the operator's force and the master's tip, the environment's force and
+        the slave's tip (None where there is no such port)."""
         w = self._work
         cum = {"master_controller": w["master_controller"].add(tau_m, qm),
                "slave_controller": w["slave_controller"].add(tau_s, qs)}
@@ -129,9 +128,8 @@ class EnergyMeter:
         coupling_s = w["slave_coupling"].add(tau_s - nominal_gravity(self.slave.z_nom, self.slave.g, qs), qs)
         cum["E_obs"] = obs = 0.0 - (coupling_m + coupling_s)  # 0.0 - : no negative zero
         zero = np.zeros(len(t))
-        cum["operator"] = w["operator"].add(f_h, tip(self.master.l1, self.master.l2, qm)) if f_h is not None else zero
-        cum["environment"] = w["environment"].add(f_e, tip(self.slave.l1, self.slave.l2, qs)) \
-            if f_e is not None else zero
+        cum["operator"] = w["operator"].add(f_h, xm) if f_h is not None else zero
+        cum["environment"] = w["environment"].add(f_e, xs) if f_e is not None else zero
         for name, series in cum.items():
             self._envelopes[name].add(t, series)
         k = int(np.argmin(obs))

@@ -26,7 +26,7 @@ from teleopmodels.timebase import to_seconds
 
 from ..observers.blocks import FixedBlocks
 from .contact import ContactMeter
-from .energy import EnergyMeter, Side
+from .energy import EnergyMeter, GravityModel, tip
 from .accumulators import Slope, Threshold, TotalVariation, WindowIntegral, WindowPeak, WindowRange
 from ..scenario import System
 
@@ -123,10 +123,13 @@ class MetricsObserver:
         self.needs += tuple(f"{plant}.{name}[{j}]" for plant in self._plants.values() for name in ("q", "dq") for j in JOINTS)
         self._operator, self._environment = an.get("operator"), an.get("environment")
         self.needs += tuple(f"{inst}.F[{j}]" for inst in (self._operator, self._environment) if inst for j in JOINTS)
-        self._energy = EnergyMeter(*(_side(system, self._plants[s], self._controllers[s]) for s in SIDES),
+        #: Each plant's link lengths, for its tip.
+        self._links = {side: (float(system.instances[self._plants[side]].value("l1")),
+                              float(system.instances[self._plants[side]].value("l2")))
+                       for side in SIDES} if self._operator or self._environment else {}
+        self._energy = EnergyMeter(*(_gravity_model(system, self._controllers[s]) for s in SIDES),
                                    start, stop, bool(self._operator), bool(self._environment))
-        self.contact = _contact_meter(system, self._environment, self._extra, self._energy.master) \
-            if self._environment else None
+        self.contact = _contact_meter(system, self._environment, self._extra) if self._environment else None
         self._joints = {(side, j): _Joint(self._extra, self._forces, self._threshold, self._quiet)
                         for side in SIDES for j in JOINTS}
         self._slopes = {(side, name): Slope(self._late) for side in SIDES for name in ("omega_hat", "W_norm")}
@@ -158,10 +161,13 @@ class MetricsObserver:
 
         qm, qs = pair(self._plants["master"], "q"), pair(self._plants["slave"], "q")
         f_h, f_e = pair(self._operator, "F"), pair(self._environment, "F")
+        # each tip once a block, for the ports' energy and the contact
+        xm = tip(*self._links["master"], qm) if self._links else None
+        xs = tip(*self._links["slave"], qs) if f_e is not None else None
         self._energy.add(t, qm, qs, pair(self._controllers["master"], "tau"), pair(self._controllers["slave"], "tau"),
-                         f_h, f_e)
+                         f_h, xm, f_e, xs)
         if self.contact:
-            self.contact.add(t, qs, f_e, f_h, qm)
+            self.contact.add(t, qs, f_e, f_h, xm)
         self._t1, self._last = float(t[-1]), rows[-1].copy()
 
     def on_end(self, error: BaseException | None) -> None:
@@ -216,22 +222,20 @@ class MetricsObserver:
         return self._energy.table()
 
 
-def _side(system: System, plant: str, controller: str) -> Side:
-    """A side's tip geometry (its plant's link lengths) and its controller's nominal
-    gravity model (``z_nom[1..5]``, ``g``; none if it has not those parameters)."""
-    p, c = system.instances[plant], system.instances[controller]
+def _gravity_model(system: System, controller: str) -> GravityModel:
+    """A controller's nominal gravity model (``z_nom[1..5]``, ``g``; none if it has not
+    those parameters)."""
+    c = system.instances[controller]
     names = [f"z_nom[{i}]" for i in range(1, 6)]
-    has = all(n in c.variables for n in names + ["g"])
-    return Side(float(p.value("l1")), float(p.value("l2")),
-                tuple(float(c.value(n)) for n in names) if has else None, float(c.value("g")) if has else 0.0)
+    if not all(n in c.variables for n in names + ["g"]):
+        return GravityModel(None, 0.0)
+    return GravityModel(tuple(float(c.value(n)) for n in names), float(c.value("g")))
 
 
-def _contact_meter(system: System, environment: str, windows: list[tuple[float, float]],
-                   master: Side) -> ContactMeter | None:
-    """The contact statistics of an environment whose ``wall`` is on (None otherwise);
-    ``master`` gives the master's tip."""
+def _contact_meter(system: System, environment: str, windows: list[tuple[float, float]]) -> ContactMeter | None:
+    """The contact statistics of an environment whose ``wall`` is on (None otherwise)."""
     env = system.instances[environment]
     if "wall" not in env.variables or not env.value("wall"):
         return None
     return ContactMeter((float(env.value("n[1]")), float(env.value("n[2]"))), float(env.value("c")),
-                        float(env.value("l1")), float(env.value("l2")), windows, (master.l1, master.l2))
+                        float(env.value("l1")), float(env.value("l2")), windows)
