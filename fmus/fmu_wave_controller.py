@@ -45,7 +45,7 @@ class WaveController(ControllerFace):
         self._qd = (self.q_1, self.q_2)  # the commanded position starts where the slave is
         self._dqd = (0.0, 0.0)
         self._limiter = EnergyLimiter()
-        self._sent = self._port = self._power = 0.0
+        self.E_sent = self.E_port = self._power = 0.0
         self._since_sample = 0.0
         self.start_sampling()
         self._evaluate()
@@ -71,19 +71,16 @@ class WaveController(ControllerFace):
             self.tau_1, self.tau_2 = g0[0] + f1, g0[1] + f2
             self._dqd = (d1, d2)
         self.w_out_1, self.w_out_2 = u1, u2
-        self._sent += 0.5 * h * (u1 * u1 + u2 * u2)
+        self.E_sent += 0.5 * h * (u1 * u1 + u2 * u2)
         self._power = wave_power((u1, u2), received)
         self.e_1, self.e_2 = q[0] - self.qr_1, q[1] - self.qr_2
-        self.E_sent, self.E_port = self._sent, self._port
         self.E_obs, self.E_pc = self.E_in - self._limiter.out, self._limiter.dissipated
 
     def do_step(self, current_time: float, step_size: float) -> bool:
-        self._port += step_size * self._power  # the outputs were held over the step
+        self.E_port += step_size * self._power  # the outputs were held over the step
         self._qd = (self._qd[0] + step_size * self._dqd[0], self._qd[1] + step_size * self._dqd[1])
         self._since_sample += step_size
         if self.sample_due(current_time + step_size):
             self._evaluate()
             self._since_sample = 0.0
-        else:
-            self.E_port = self._port
         return True

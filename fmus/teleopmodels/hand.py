@@ -74,12 +74,13 @@ def grip_force(p: HandParams, xh: Vec2, vh: Vec2, xm: Vec2, vm: Vec2) -> Vec2:
     return (p.kg * (xh[0] - xm[0]) + p.bg * (vh[0] - vm[0]), p.kg * (xh[1] - xm[1]) + p.bg * (vh[1] - vm[1]))
 
 
-def _accel(p: HandParams, moves: Sequence[Move], x0: Vec2, t: float, xh: Vec2, vh: Vec2,
-           xm: Vec2, vm: Vec2) -> Vec2:
+def _rates(p: HandParams, moves: Sequence[Move], x0: Vec2, t: float, xh: Vec2, vh: Vec2,
+           xm: Vec2, vm: Vec2) -> tuple[Vec2, Vec2]:
+    """The hand's velocity and acceleration at t, the master tip ``xm``, ``vm`` held."""
     (rx, ry), (rvx, rvy) = reference(moves, x0, t)
     fx, fy = grip_force(p, xh, vh, xm, vm)
-    return ((p.k * (rx - xh[0]) + p.b * (rvx - vh[0]) - fx) / p.m,
-            (p.k * (ry - xh[1]) + p.b * (rvy - vh[1]) - fy) / p.m)
+    return vh, ((p.k * (rx - xh[0]) + p.b * (rvx - vh[0]) - fx) / p.m,
+                (p.k * (ry - xh[1]) + p.b * (rvy - vh[1]) - fy) / p.m)
 
 
 def hand_step(p: HandParams, moves: Sequence[Move], x0: Vec2, t: float, h: float, xh: Vec2, vh: Vec2,
@@ -90,14 +91,10 @@ def hand_step(p: HandParams, moves: Sequence[Move], x0: Vec2, t: float, h: float
     x, v = xh, vh
     for i in range(substeps):
         ts = t + i * dt
-
-        def f(tt: float, xx: Vec2, vv: Vec2) -> tuple[Vec2, Vec2]:
-            return vv, _accel(p, moves, x0, tt, xx, vv, xm, vm)
-
-        k1x, k1v = f(ts, x, v)
-        k2x, k2v = f(ts + dt / 2, _axpy(x, dt / 2, k1x), _axpy(v, dt / 2, k1v))
-        k3x, k3v = f(ts + dt / 2, _axpy(x, dt / 2, k2x), _axpy(v, dt / 2, k2v))
-        k4x, k4v = f(ts + dt, _axpy(x, dt, k3x), _axpy(v, dt, k3v))
+        k1x, k1v = _rates(p, moves, x0, ts, x, v, xm, vm)
+        k2x, k2v = _rates(p, moves, x0, ts + dt / 2, _axpy(x, dt / 2, k1x), _axpy(v, dt / 2, k1v), xm, vm)
+        k3x, k3v = _rates(p, moves, x0, ts + dt / 2, _axpy(x, dt / 2, k2x), _axpy(v, dt / 2, k2v), xm, vm)
+        k4x, k4v = _rates(p, moves, x0, ts + dt, _axpy(x, dt, k3x), _axpy(v, dt, k3v), xm, vm)
         x = _rk4_sum(x, dt, k1x, k2x, k3x, k4x)
         v = _rk4_sum(v, dt, k1v, k2v, k3v, k4v)
     return x, v
