@@ -107,12 +107,11 @@ def read_study(file: Path | str) -> Study:
     file = Path(file)
     doc = read_json(file)
     check_schema(file, doc, "study.schema.json")
-    base = (file.parent / doc["base"]).resolve()
-    base_doc = _base_document(file, doc, doc["base"], "$.base")
+    base, base_doc = _base_document(file, doc, doc["base"], "$.base")
     variants = {}
     for name, spec in doc.get("variants", {}).items():
-        own = (file.parent / spec["base"]).resolve() if "base" in spec else None
-        start = _base_document(file, doc, spec["base"], f"$.variants.{name}.base") if own else base_doc
+        own, start = _base_document(file, doc, spec["base"], f"$.variants.{name}.base") if "base" in spec \
+            else (None, base_doc)
         variants[name] = Variant(name, spec.get("label", name), _apply(file, start, name, spec),
                                  frozenset(spec.get("instances", {})), base=own)
     for v in sweep.expand(file, base_doc, doc.get("sweep", []), lambda: _seed_parameters(base, base_doc)):
@@ -138,9 +137,10 @@ def read_study(file: Path | str) -> Study:
     return Study(file, base, doc.get("description", ""), variants, doc.get("figures", []), metric_figures)
 
 
-def _base_document(file: Path, study: dict, name: str, where: str) -> dict:
-    """The scenario ``name`` (relative to the study ``file``) with the study's
-    ``recording`` and ``experiment`` entries applied; it must have an analysis section."""
+def _base_document(file: Path, study: dict, name: str, where: str) -> tuple[Path, dict]:
+    """The path of the scenario ``name`` (relative to the study ``file``) and its document
+    with the study's ``recording`` and ``experiment`` entries applied; it must have an
+    analysis section."""
     path = (file.parent / name).resolve()
     doc = read_json(path)
     check_schema(path, doc, "scenario.schema.json")
@@ -149,7 +149,7 @@ def _base_document(file: Path, study: dict, name: str, where: str) -> dict:
     if "recording" in study:
         doc["recording"] = {**doc.get("recording", {}), **study["recording"]}
     doc["experiment"].update(study.get("experiment", {}))
-    return doc
+    return path, doc
 
 
 def _seed_parameters(base: Path, doc: dict) -> list[str]:
