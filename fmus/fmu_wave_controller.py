@@ -12,6 +12,7 @@ class WaveController(ControllerFace):
     receives the other end's as ``w_in`` and ``E_in``. Besides the controllers' common
     interface (``e = q - qr`` is reported; the law does not use ``qr``)."""
 
+    ADAPTIVE = False
     description = "Wave-variable teleoperation (Niemeyer and Slotine), with a varying-delay gain or a time-domain passivity controller"
 
     def __init__(self, **kwargs) -> None:

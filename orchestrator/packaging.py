@@ -10,7 +10,8 @@ class's own declarations (:class:`teleopmodels.fmi.FmuFace`):
 * ``UnitDefinitions`` and the ``unit`` of every Real variable;
 * ``ModelStructure/Outputs`` dependencies: none for an FMU without direct
   feedthrough, every input otherwise (the master algorithm orders on these);
-* ``ModelStructure/InitialUnknowns``: every output (all are ``initial="calculated"``).
+* ``ModelStructure/InitialUnknowns``: every output that is ``initial="calculated"``
+  (not the constant ones, which are ``exact``); a constant output depends on nothing.
 
 It also gives every Python unit the FMU bundles (the script, ``teleopmodels``,
 ``pythonfmu``) a content name, ``<name>_<sha256 prefix>``, and rewrites the absolute
@@ -196,7 +197,7 @@ def complete_model_description(xml: bytes, units: dict[str, str], feedthrough: b
         for name in sorted(set(units.values())):
             ET.SubElement(unit_defs, "Unit", name=name)
         root.insert(list(root).index(root.find("CoSimulation")) + 1, unit_defs)
-    inputs, outputs = [], []
+    inputs, outputs, constants = [], [], set()
     for index, var in enumerate(variables, start=1):
         name = var.get("name")
         if name in units and var.find("Real") is not None:
@@ -205,6 +206,8 @@ def complete_model_description(xml: bytes, units: dict[str, str], feedthrough: b
             inputs.append(str(index))
         elif var.get("causality") == "output":
             outputs.append(str(index))
+            if var.get("variability") == "constant":
+                constants.add(str(index))
     structure = root.find("ModelStructure")
     for child in list(structure):
         structure.remove(child)
@@ -213,8 +216,10 @@ def complete_model_description(xml: bytes, units: dict[str, str], feedthrough: b
         out_node = ET.SubElement(structure, "Outputs")
         init_node = ET.SubElement(structure, "InitialUnknowns")
         for index in outputs:
-            ET.SubElement(out_node, "Unknown", index=index, dependencies=deps)
-            ET.SubElement(init_node, "Unknown", index=index)
+            ET.SubElement(out_node, "Unknown", index=index, dependencies="" if index in constants else deps)
+        for index in outputs:
+            if index not in constants:
+                ET.SubElement(init_node, "Unknown", index=index)
     ET.indent(root)
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
 

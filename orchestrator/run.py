@@ -12,6 +12,7 @@ from __future__ import annotations
 import io
 import json
 import logging
+import math
 import signal
 import sys
 import threading
@@ -169,7 +170,8 @@ def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool
     if metrics:
         watchers.append(metrics)
         if figures_on:
-            figure_recorder, table = table_recorder(system, figures.columns(system.analysis))
+            figure_recorder, table = table_recorder(system, figures.columns(
+                system.analysis, {f"{i}.{v.name}" for i, inst in system.instances.items() for v in inst.outputs()}))
             watchers.append(figure_recorder)
     watchers += observers
     if not quiet:
@@ -230,9 +232,20 @@ def _run(algorithm: MasterAlgorithm, out: Path, record: dict, metrics: MetricsOb
     return stats
 
 
+def _missing_as_null(value):
+    """``value`` with every NaN or infinity (a window without samples, a ratio of
+    nothing) as None, so that metrics.json is JSON and a missing value reads as missing."""
+    if isinstance(value, dict):
+        return {k: _missing_as_null(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_missing_as_null(v) for v in value]
+    return None if isinstance(value, float) and not math.isfinite(value) else value
+
+
 def _write_metrics(out: Path, metrics: MetricsObserver) -> dict:
+    """Write metrics.json (NaN as null) and energy.csv; returns the metrics."""
     result = metrics.result()
-    write_atomically(out / "metrics.json", json.dumps(result, indent=2) + "\n")
+    write_atomically(out / "metrics.json", json.dumps(_missing_as_null(result), indent=2, allow_nan=False) + "\n")
     columns, rows = metrics.energy_table()
     text = io.StringIO()
     np.savetxt(text, rows, fmt="%.17g", delimiter=",", header=",".join(columns), comments="")

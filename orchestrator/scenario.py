@@ -139,8 +139,9 @@ class System:
     analysis: dict | None
 
 
-#: The outputs the metrics read from each analysis role.
-_ANALYSIS_NEEDS = {"controller": ("e[1]", "e[2]", "tau[1]", "tau[2]", "W_norm", "omega_hat"),
+#: The outputs the metrics read from each analysis role (a controller's adaptive
+#: estimates ``W_norm`` and ``omega_hat`` are read where it has them).
+_ANALYSIS_NEEDS = {"controller": ("e[1]", "e[2]", "tau[1]", "tau[2]"),
                    "plant": ("q[1]", "q[2]", "dq[1]", "dq[2]"), "channel": ("delay",),
                    "operator": ("F[1]", "F[2]"), "environment": ("F[1]", "F[2]")}
 

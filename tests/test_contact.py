@@ -9,7 +9,7 @@ import pytest
 
 from conftest import SCENARIOS
 from orchestrator import build
-from orchestrator.analysis.contact import ContactMeter
+from orchestrator.analysis.contact import ContactMeter, OperatorMeter
 from orchestrator.run import run_scenario
 from orchestrator.scenario import from_document
 
@@ -52,6 +52,24 @@ def test_the_contact_meter_finds_the_bounces_and_the_stable_contact(block):
     whole = r["windows"]["0-4"]
     # time-weighted (trapezoid) fraction of the 4 s in contact: 0.1 + 0.15 + 1.5 + 0.1 s
     assert whole["contact_fraction"] == pytest.approx(1.85 / 4.0, abs=1e-3)
+
+
+@pytest.mark.parametrize("block", [2001, 300, 1])
+def test_the_operator_meter_is_the_time_average_of_the_push_and_the_travel(block):
+    # a push ramping to 3-4-5 N (|F| = 5 t) and a master moving 3-4-5 cm per second
+    # from (0.5, 0.8) m: means over [0, 2] are 5 and 0.05 m, over [1, 2] 7.5 and 0.075
+    t = np.arange(2001) / 1000.0
+    f_h = np.column_stack((3.0 * t, -4.0 * t))
+    xm = np.column_stack((0.5 + 0.03 * t, 0.8 - 0.04 * t))
+    meter = OperatorMeter([(0.0, 2.0), (1.0, 2.0), (3.0, 4.0)])
+    for a in range(0, len(t), block):
+        meter.add(t[a:a + block], f_h[a:a + block], xm[a:a + block])
+    w = meter.result()["windows"]
+    assert w["0-2"]["mean_push"] == pytest.approx(5.0, rel=1e-12)
+    assert w["0-2"]["mean_master_travel"] == pytest.approx(0.05, rel=1e-12)
+    assert w["1-2"]["mean_push"] == pytest.approx(7.5, rel=1e-12)
+    assert w["1-2"]["mean_master_travel"] == pytest.approx(0.075, rel=1e-12)
+    assert np.isnan(w["3-4"]["mean_push"])  # no samples: written as null in metrics.json
 
 
 def test_a_contact_too_short_and_still_going_at_the_end_is_neither_stable_nor_a_bounce():

@@ -45,6 +45,9 @@ CONTRACT["HandOperator"] = {"inputs": CONTRACT["Environment"]["inputs"],
 TWINS = ("TwoLinkArm", "Operator", "Environment", "DelayChannel", "NtsmController")
 for _c in TWINS:  # each C twin swaps in for its pythonfmu FMU
     CONTRACT[f"{_c}C"] = CONTRACT[_c]
+#: The constant outputs of the laws without adaptive estimates (always 0).
+NO_SUCH_STATE = {m: {"W_norm", "omega_hat"} for m in ("PdDampingController", "PdPlusDampingController", "WaveController")}
+
 FEEDTHROUGH = {m: m.removesuffix("C").endswith("Controller") or m.startswith(("Environment", "HandOperator"))
                for m in CONTRACT if m != "Recorder"}
 
@@ -73,8 +76,11 @@ def test_interface_names_units_causality_and_feedthrough(fmus, model):
     got = {c: {v.name: v.unit for v in md.modelVariables if v.causality == c} for c in ("input", "output")}
     assert got["input"] == CONTRACT[model]["inputs"]
     assert got["output"] == CONTRACT[model]["outputs"]
-    deps = {len(u.dependencies) > 0 for u in md.outputs}
+    constant = {v.name for v in md.modelVariables if v.causality == "output" and v.variability == "constant"}
+    assert constant == NO_SUCH_STATE.get(model, set())  # declared, so that the metrics say "missing"
+    deps = {len(u.dependencies) > 0 for u in md.outputs if u.variable.variability != "constant"}
     assert deps == ({FEEDTHROUGH[model]} if md.outputs else set())
+    assert all(not u.dependencies for u in md.outputs if u.variable.variability == "constant")
 
 
 _TWO_INSTANCES = """

@@ -48,6 +48,8 @@ class ControllerFace(FmuFace):
     author = "teleop-cosim"
     #: Unit of the sliding variable s (a law without one leaves s = 0).
     S_UNIT = "rad/s"
+    #: Whether the law has the adaptive estimates ``W_hat`` and ``omega_hat``.
+    ADAPTIVE = True
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
@@ -61,8 +63,9 @@ class ControllerFace(FmuFace):
                                  ("s", self.S_UNIT, "sliding variable")):
             for i in (1, 2):
                 self.output(f"{name}[{i}]", unit, f"{what}, joint {i}")
-        self.output("W_norm", None, "Frobenius norm of W_hat")
-        self.output("omega_hat", "N.m", "estimated uncertainty bound")
+        none = "" if self.ADAPTIVE else " (this law has none: constant 0)"
+        self.output("W_norm", None, "Frobenius norm of W_hat" + none, constant=not self.ADAPTIVE)
+        self.output("omega_hat", "N.m", "estimated uncertainty bound" + none, constant=not self.ADAPTIVE)
         self.parameter("sample_period", 0.0, "s",
                        "time between two samples of the law, outputs held in between (0: every communication point)")
         self.output("next_event_time", "s", "next sample instant (inf: every communication point)", discrete=True)
@@ -217,12 +220,15 @@ class SlidingModeFace(ControllerFace):
 
 class PdFace(ControllerFace):
     """A PD-like law (:mod:`teleopmodels.pd`): parameters ``K``, ``B`` (and ``D`` when
-    the defaults have a nonzero D), the nominal model for ``G0``. Stateless: ``s``,
-    ``W_norm`` and ``omega_hat`` stay 0; ``ddqr`` and the delay inputs are not used.
+    the defaults have a nonzero D), the nominal model for ``G0``. Stateless: ``s``
+    stays 0, ``W_norm`` and ``omega_hat`` are constant 0 outputs; ``ddqr`` and the
+    delay inputs are not used.
 
     A subclass must define its own ``__init__`` (passing its default gains): with
     pythonfmu 0.7.0, a model class that inherits ``__init__`` crashes the host
     process when a second instance is created."""
+
+    ADAPTIVE = False
 
     def __init__(self, defaults: PdGains, **kwargs) -> None:
         super().__init__(**kwargs)

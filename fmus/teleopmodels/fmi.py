@@ -141,8 +141,14 @@ class FmuFace(Fmi2Slave):
                       Fmi2Variability.continuous, None)
 
     def output(self, name: str, unit: str | None = None, description: str = "",
-               discrete: bool = False) -> None:
-        """A Real output computed by the FMU (no start value)."""
+               discrete: bool = False, constant: bool = False) -> None:
+        """A Real output computed by the FMU (no start value); ``constant``: an output
+        that is always 0, declared so (variability constant, start 0), for a state of
+        the common interface that this model does not have."""
+        if constant:
+            self._declare(name, 0.0, Fmi2Causality.output, unit, description, Fmi2Variability.constant,
+                          Fmi2Initial.exact)
+            return
         self._declare(name, 0.0, Fmi2Causality.output, unit, description,
                       Fmi2Variability.discrete if discrete else Fmi2Variability.continuous,
                       Fmi2Initial.calculated)

@@ -15,6 +15,14 @@ from the Environment's own link lengths). Along the normal:
 
 A *stable contact* is the first contact that lasts :data:`STABLE` s or more; the
 contacts before it are *bounces*; a *contact loss* is every end of contact.
+
+Whatever the environment, wall or free space, :class:`OperatorMeter` measures per
+analysis window what the operator does: the mean magnitude of its force on the master
+tip ``|F_h|`` (N) and how far the master tip is from where it started, ``|x_m -
+x_m(0)|`` (m). Compared across environments (free space, floors at other depths) they
+show whether the operator feels the environment: a transparent teleoperator makes the
+operator push harder where the slave meets a wall, one that rejects the operator's
+force as a disturbance does not.
 """
 from __future__ import annotations
 
@@ -113,3 +121,27 @@ class ContactMeter:
                 "bounces": self.bounces, "contact_losses": self.losses,
                 "peak_contact_force": self.peak_force, "peak_penetration": self.peak_penetration,
                 "windows": windows}
+
+
+class OperatorMeter:
+    """The operator's push and the master tip's travel over each analysis window."""
+
+    def __init__(self, windows: list[tuple[float, float]]) -> None:
+        self._start: np.ndarray | None = None
+        self._windows = {w: (WindowIntegral(*w), WindowIntegral(*w)) for w in windows}
+
+    def add(self, t: np.ndarray, f_h: np.ndarray, xm: np.ndarray) -> None:
+        """Rows of one block: the operator's tip force (N) and the master's tip (m)."""
+        if self._start is None:
+            self._start = xm[0].copy()
+        push = np.hypot(f_h[:, 0], f_h[:, 1])
+        travel = np.hypot(xm[:, 0] - self._start[0], xm[:, 1] - self._start[1])
+        for force, distance in self._windows.values():
+            force.add(t, push)
+            distance.add(t, travel)
+
+    def result(self) -> dict:
+        """metrics.json's ``operator`` section: per window ``mean_push`` (N) and
+        ``mean_master_travel`` (m)."""
+        return {"windows": {f"{a:g}-{b:g}": {"mean_push": force.mean(), "mean_master_travel": distance.mean()}
+                            for (a, b), (force, distance) in self._windows.items()}}

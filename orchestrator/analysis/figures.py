@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import io
 from pathlib import Path
-from typing import Sequence
+from typing import Collection, Sequence
 
 import matplotlib
 
@@ -23,8 +23,9 @@ def save_png(fig, path: Path) -> None:
     write_atomically(path, buf.getvalue())
 
 
-def columns(analysis: dict) -> list[str]:
-    """The outputs (``instance.variable``) the figures plot."""
+def columns(analysis: dict, outputs: Collection[str]) -> list[str]:
+    """The outputs (``instance.variable``) the figures plot, of those the system has
+    (a controller without adaptive estimates has no W_norm, omega_hat curves)."""
     m, s = analysis["master"], analysis["slave"]
     names = [f"{s['channel']}.delay", f"{m['channel']}.delay"]
     for role in ("operator", "environment"):
@@ -34,12 +35,13 @@ def columns(analysis: dict) -> list[str]:
         names += [f"{side['plant']}.q[{j}]" for j in (1, 2)]
     for side in (m, s):
         names += [f"{side['controller']}.{v}" for v in ("e[1]", "e[2]", "W_norm", "omega_hat", "tau[1]", "tau[2]")]
-    return names
+    return [n for n in names if n in outputs]
 
 
 def write_figures(out: Path, analysis: dict, t: np.ndarray, data: np.ndarray,
                   columns: Sequence[str]) -> list[Path]:
-    """Write fig2_delays.png .. fig9_torques.png into ``out``; returns the paths."""
+    """Write fig2_delays.png .. fig9_torques.png into ``out`` (a figure none of whose
+    curves was recorded is left out); returns the paths."""
     col = {c: i for i, c in enumerate(columns)}
     m, s = analysis["master"], analysis["slave"]
 
@@ -47,6 +49,9 @@ def write_figures(out: Path, analysis: dict, t: np.ndarray, data: np.ndarray,
         return data[:, col[name]]
 
     def plot(filename: str, title: str, ylabel: str, curves, panels: int = 1):
+        curves = [[(name, label) for name, label in panel if name in col] for panel in curves]
+        if not any(curves):
+            return None
         fig, axes = plt.subplots(panels, 1, figsize=(7.5, 2.6 + 1.7 * panels), sharex=True, squeeze=False)
         for k, ax in enumerate(axes[:, 0]):
             for name, label in curves[k]:
@@ -85,7 +90,7 @@ def write_figures(out: Path, analysis: dict, t: np.ndarray, data: np.ndarray,
              [[(f"{m['controller']}.tau[{j}]", f"$\\tau_{{m{j}}}$") for j in (1, 2)],
               [(f"{s['controller']}.tau[{j}]", f"$\\tau_{{s{j}}}$") for j in (1, 2)]], panels=2),
     ]
-    return paths
+    return [p for p in paths if p is not None]
 
 
 def write_energy_figure(out: Path, columns: Sequence[str], data: np.ndarray) -> Path:

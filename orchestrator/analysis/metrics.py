@@ -6,6 +6,9 @@ variable step weighs every sample by the time it covers. A window ``[a, b]`` use
 the samples with ``a <= t <= b``. The signals are read from the controllers and
 plants named in the scenario's ``analysis`` section (``e[j]``, ``tau[j]``, ``W_norm``,
 ``omega_hat``; ``q[j]``, ``dq[j]``); see the README for each entry of ``metrics.json``.
+A controller that has no adaptive estimates (no such output, or one declared
+``constant``, as the PD and wave-variable laws do) gets ``null`` for their final
+values and slopes: a missing value, not a zero.
 
 *Quiet windows* are the stretches without operator force where absolute motion is
 measured (a limit cycle that the synchronization error does not show): from
@@ -25,13 +28,15 @@ import numpy as np
 from teleopmodels.timebase import to_seconds
 
 from ..observers.blocks import FixedBlocks
-from .contact import ContactMeter
+from .contact import ContactMeter, OperatorMeter
 from .energy import EnergyMeter, GravityModel, tip
 from .accumulators import Slope, Threshold, TotalVariation, WindowIntegral, WindowPeak, WindowRange
 from ..scenario import System
 
 SIDES = ("master", "slave")
 JOINTS = (1, 2)
+#: The adaptive estimates read from a controller that has them.
+ADAPTIVE = ("omega_hat", "W_norm")
 #: Rows of the needed signals processed together.
 BLOCK = 4096
 #: Seconds after the start or a force window before a quiet window begins (transients).
@@ -118,8 +123,12 @@ class MetricsObserver:
         self._quiet = [tuple(w) for w in an["quiet_windows"]] if "quiet_windows" in an \
             else quiet_windows(self._forces, start, stop)
         self._late = max(stop - LATE, start)
+        #: (side, estimate) pairs the side's controller has.
+        self._adaptive = [(side, name) for side in SIDES for name in ADAPTIVE
+                          if _has_state(system, self._controllers[side], name)]
         self.needs = tuple(f"{ctrl}.{name}" for ctrl in self._controllers.values()
-                           for name in [f"e[{j}]" for j in JOINTS] + [f"tau[{j}]" for j in JOINTS] + ["W_norm", "omega_hat"])
+                           for name in [f"e[{j}]" for j in JOINTS] + [f"tau[{j}]" for j in JOINTS])
+        self.needs += tuple(f"{self._controllers[side]}.{name}" for side, name in self._adaptive)
         self.needs += tuple(f"{plant}.{name}[{j}]" for plant in self._plants.values() for name in ("q", "dq") for j in JOINTS)
         self._operator, self._environment = an.get("operator"), an.get("environment")
         self.needs += tuple(f"{inst}.F[{j}]" for inst in (self._operator, self._environment) if inst for j in JOINTS)
@@ -130,9 +139,10 @@ class MetricsObserver:
         self._energy = EnergyMeter(*(_gravity_model(system, self._controllers[s]) for s in SIDES),
                                    start, stop, bool(self._operator), bool(self._environment))
         self.contact = _contact_meter(system, self._environment, self._extra) if self._environment else None
+        self._push = OperatorMeter(self._extra) if self._operator and self._extra else None
         self._joints = {(side, j): _Joint(self._extra, self._forces, self._threshold, self._quiet)
                         for side in SIDES for j in JOINTS}
-        self._slopes = {(side, name): Slope(self._late) for side in SIDES for name in ("omega_hat", "W_norm")}
+        self._slopes = {key: Slope(self._late) for key in self._adaptive}
         self._block = FixedBlocks(BLOCK, len(self.needs), self._process)
         self._t0: float | None = None
         self._last: np.ndarray | None = None
@@ -168,6 +178,8 @@ class MetricsObserver:
                          f_h, xm, f_e, xs)
         if self.contact:
             self.contact.add(t, qs, f_e, f_h, xm)
+        if self._push:
+            self._push.add(t, f_h, xm)
         self._t1, self._last = float(t[-1]), rows[-1].copy()
 
     def on_end(self, error: BaseException | None) -> None:
@@ -207,12 +219,15 @@ class MetricsObserver:
                     "peak_torque": acc.tau_peak,
                     "torque_total_variation": acc.tau_tv.value,
                 }
+            final = {name: float(self._last[self._col[f"{ctrl}.{name}"]]) if (side, name) in self._slopes else None
+                     for name in ADAPTIVE}
             out["sides"][side] = {"controller": ctrl, "joints": joints,
-                                  "final_W_norm": float(self._last[self._col[f"{ctrl}.W_norm"]]),
-                                  "final_omega_hat": float(self._last[self._col[f"{ctrl}.omega_hat"]]),
+                                  "final_W_norm": final["W_norm"], "final_omega_hat": final["omega_hat"],
                                   "late_slope": {name: self._slopes[(side, name)].value
-                                                 for name in ("omega_hat", "W_norm")}}
+                                                 if (side, name) in self._slopes else None for name in ADAPTIVE}}
         out["energy"] = self._energy.result()
+        if self._push:
+            out["operator"] = self._push.result()
         if self.contact:
             out["contact"] = self.contact.result()
         return out
@@ -220,6 +235,12 @@ class MetricsObserver:
     def energy_table(self) -> tuple[list[str], np.ndarray]:
         """energy.csv's columns and rows (:meth:`.energy.EnergyMeter.table`)."""
         return self._energy.table()
+
+
+def _has_state(system: System, controller: str, name: str) -> bool:
+    """Whether the controller has the estimate ``name``: an output that is not constant."""
+    var = system.instances[controller].variables.get(name)
+    return var is not None and var.causality == "output" and var.variability != "constant"
 
 
 def _gravity_model(system: System, controller: str) -> GravityModel:
