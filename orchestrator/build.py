@@ -45,6 +45,17 @@ MODELS = {
 }
 
 
+def seed_rule(model: str):
+    """The rule that says, from an instance's parameter values, whether its ``seed``
+    reaches anything it computes (:func:`teleopmodels.network.seed_reaches`), for
+    the project models that have a seed; ``None`` for any other model (a foreign FMU's
+    seed is taken to reach its results)."""
+    if model in ("DelayChannel", "DelayChannelC"):
+        from teleopmodels.network import seed_reaches
+        return seed_reaches
+    return None
+
+
 class BuildError(RuntimeError):
     """An FMU failed to build; the message holds the builder's output."""
 

@@ -12,7 +12,7 @@ from rich.markup import escape
 
 from . import build, container, coupling, loops, ssp, writers
 from .algorithm import RunInterrupted
-from .analysis import comparison
+from .analysis import comparison, seeds
 from .bench import BenchError, bench, loops_to_time
 from .build import BuildError
 from .files import FolderInUse, write_atomically
@@ -179,8 +179,11 @@ def _compare(args, console: Console) -> Path:
         results = run_study(study, out, max(1, args.jobs), overrides, report=report, loop=args.loop,
                             scheduler=args.scheduler)
     title = study.description or study.file.stem
+    design = seeds.Design({name: v.levels for name, v in study.variants.items()},
+                          {name: v.seeds for name, v in study.variants.items()}, study.references)
     rows, skipped = comparison.write_comparison(out, title, labels, study.figures, results, study.metric_figures,
-                                                {name: v.swept for name, v in study.variants.items()})
+                                                {name: v.swept for name, v in study.variants.items()}, design,
+                                                study.convergence)
     if 0 < len(rows) <= TERMINAL_ROWS:
         Console().print(comparison.terminal_table(rows, study.file.name))
     elif rows:

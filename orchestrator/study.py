@@ -12,6 +12,11 @@ entries of the base's that it gives, for every variant. Every variant is validat
 a scenario before anything runs; an error names the study file and the JSON path of
 the variant at fault.
 
+A *condition* is a set of sweep variants that differ only by their seed. A condition
+that no seed can reach (every seeded instance's parameters make its seed irrelevant,
+:func:`.build.seed_rule`: a packet channel without jitter or loss) is run once, by its
+first variant, which stands for all of its seeds in the statistics.
+
 Each variant becomes a self-contained task (:mod:`.tasks`: its scenario and FMUs'
 bytes) run on Dask (:mod:`.engine`), whose results come back into the study's
 folder. A run is a function of its task alone, so the results do not depend on the
@@ -52,6 +57,11 @@ class Variant:
     swept: dict = field(default_factory=dict)
     #: The scenario file the variant changes (None: the study's base).
     base: Path | None = None
+    #: A sweep variant's level of each dimension and zip factor.
+    levels: dict = field(default_factory=dict)
+    #: The seeds this variant's run stands for: its own, or every seed of a condition
+    #: that no seed reaches (empty without a seeds factor).
+    seeds: tuple[int, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -63,6 +73,10 @@ class Study:
     figures: list[dict]
     #: Figures of the comparison columns against a setting: spec and the x value per variant.
     metric_figures: list[tuple[dict, dict[str, float]]]
+    #: Factor -> the level paired differences are taken against.
+    references: dict[str, str] = field(default_factory=dict)
+    #: The ``convergence`` entry with the setting's value per variant (None: none asked).
+    convergence: tuple[dict, dict[str, float]] | None = None
 
 
 @dataclass
@@ -114,27 +128,85 @@ def read_study(file: Path | str) -> Study:
             else (None, base_doc)
         variants[name] = Variant(name, spec.get("label", name), _apply(file, start, name, spec),
                                  frozenset(spec.get("instances", {})), base=own)
-    for v in sweep.expand(file, base_doc, doc.get("sweep", []), lambda: _seed_parameters(base, base_doc)):
+    expanded = sweep.expand(file, base_doc, doc.get("sweep", []), lambda: _seed_parameters(base, base_doc))
+    stand_ins = _unreached_seeds(expanded)
+    for v in expanded:
         if v.name in variants:
             raise ScenarioError(file, "$.sweep", f"the sweep makes a variant '{v.name}' that already exists")
-        variants[v.name] = Variant(v.name, v.label, v.document, v.changed, v.swept)
+        if v.name in stand_ins:
+            if stand_ins[v.name] is None:
+                continue  # its condition's first variant stands for it
+            seeds = stand_ins[v.name]
+        else:
+            seeds = () if v.seed is None else (v.seed,)
+        variants[v.name] = Variant(v.name, v.label, v.document, v.changed, v.swept, levels=v.levels, seeds=seeds)
+    dropped = [n for n, kept in stand_ins.items() if kept is None]
+    if dropped:
+        LOG.info("%d variants not run: no seed reaches their condition, whose first variant stands for them",
+                 len(dropped))
     for i, fig in enumerate(doc.get("figures", [])):
         for j, name in enumerate(fig["variants"]):
             if name not in variants:
-                raise ScenarioError(file, f"$.figures[{i}].variants[{j}]", f"no variant '{name}'")
-    metric_figures = []
-    for i, fig in enumerate(doc.get("metric_figures", [])):
-        xs = {}
-        for name, variant in variants.items():
-            value = variant.document
-            for key in fig["against"].split("."):
-                value = value.get(key) if isinstance(value, dict) else None
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ScenarioError(file, f"$.metric_figures[{i}].against",
-                                    f"'{fig['against']}' is not a number in variant '{name}'")
-            xs[name] = float(value)
-        metric_figures.append((fig, xs))
-    return Study(file, base, doc.get("description", ""), variants, doc.get("figures", []), metric_figures)
+                why = " (no seed reaches its condition: its first seed's variant stands for it)" \
+                    if name in stand_ins else ""
+                raise ScenarioError(file, f"$.figures[{i}].variants[{j}]", f"no variant '{name}'{why}")
+    metric_figures = [(fig, _settings(file, f"$.metric_figures[{i}].against", variants, fig["against"]))
+                      for i, fig in enumerate(doc.get("metric_figures", []))]
+    convergence = (doc["convergence"], _settings(file, "$.convergence.against", variants,
+                                                 doc["convergence"]["against"])) if "convergence" in doc else None
+    return Study(file, base, doc.get("description", ""), variants, doc.get("figures", []), metric_figures,
+                 sweep.references(expanded, doc.get("sweep", [])), convergence)
+
+
+def _settings(file: Path, where: str, variants: Mapping[str, Variant], against: str) -> dict[str, float]:
+    """Each variant's value of the setting ``against`` (a dotted path into its document)."""
+    xs = {}
+    for name, variant in variants.items():
+        value = variant.document
+        for key in against.split("."):
+            value = value.get(key) if isinstance(value, dict) else None
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ScenarioError(file, where, f"'{against}' is not a number in variant '{name}'")
+        xs[name] = float(value)
+    return xs
+
+
+def _unreached_seeds(expanded: list[sweep.Expanded]) -> dict[str, tuple[int, ...] | None]:
+    """For every condition (sweep variants that differ only by seed) that no seed
+    reaches: its first variant -> every seed of the condition, the others -> None."""
+    groups: dict[tuple, list[sweep.Expanded]] = {}
+    for v in expanded:
+        if v.seed is not None:
+            key = tuple(sorted((k, repr(x)) for k, x in v.swept.items() if k != sweep.SEED))
+            groups.setdefault(key, []).append(v)
+    out: dict[str, tuple[int, ...] | None] = {}
+    defaults: dict[str, dict] = {}
+    for members in groups.values():
+        if len(members) > 1 and not _seed_reaches(members[0], defaults):
+            out[members[0].name] = tuple(v.seed for v in members)
+            out.update({v.name: None for v in members[1:]})
+    return out
+
+
+def _seed_reaches(variant: sweep.Expanded, defaults: dict[str, dict]) -> bool:
+    """Whether any instance the variant's seed sets can be reached by it (a model
+    without a rule, a foreign FMU or a target that is no instance parameter: yes)."""
+    from fmpy import read_model_description
+
+    for target in variant.seeded:
+        inst, _, parameter = target.partition(".")
+        spec = variant.document["instances"].get(inst, {})
+        rule = build.seed_rule(spec.get("fmu", "")) if parameter else None
+        if rule is None:
+            return True
+        model = spec["fmu"]
+        if model not in defaults:
+            md = read_model_description(str(build.resolve_model(model)))
+            defaults[model] = {v.name: v.start for v in md.modelVariables}
+        given = spec.get("parameters", {})
+        if rule(lambda name: given[name] if name in given else defaults[model][name]):
+            return True
+    return False
 
 
 def _base_document(file: Path, study: dict, name: str, where: str) -> tuple[Path, dict]:
@@ -190,7 +262,7 @@ DATASET = "timeseries"
 #: The modules that make a study's tables, figures and tasks, not a variant's results:
 #: a change to them alone leaves the cached results valid.
 STUDY_SIDE = {"study.py", "sweep.py", "engine.py", "cli.py", "bench.py", "analysis/comparison.py",
-              "analysis/seeds.py", "study.schema.json"}
+              "analysis/seeds.py", "analysis/convergence.py", "study.schema.json"}
 
 
 def code_digest() -> str:

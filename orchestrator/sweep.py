@@ -31,7 +31,10 @@ The factors:
 
 A variant's name joins its levels' names with ``_`` and its label their labels with
 ``, ``; its *swept values* (a column each in the comparison) are every factor's level
-name and every target's value where it is a number or a string.
+name and every target's value where it is a number or a string. Each variant also
+keeps its *design*: the level of every dimension or zip factor, its seed, and which
+targets the seed set; a dimension or zip names with ``reference`` the level that
+paired differences are taken against (default: its first).
 """
 from __future__ import annotations
 
@@ -59,18 +62,44 @@ class Level:
     label: str
     sets: dict[str, Any]
     swept: dict[str, Any] = field(default_factory=dict)
+    #: The factor's name (None: a seeds factor).
+    factor: str | None = None
 
 
 @dataclass(frozen=True)
 class Expanded:
     """One variant of a sweep: name, label, the base document with its levels applied,
-    the instances it changes, and its swept values."""
+    the instances it changes, its swept values and its design (``levels``: factor ->
+    level name of every factor but the seeds; ``seed`` and the targets it set)."""
 
     name: str
     label: str
     document: dict
     changed: frozenset[str]
     swept: dict[str, Any]
+    levels: dict[str, str] = field(default_factory=dict)
+    seed: int | None = None
+    seeded: tuple[str, ...] = ()
+
+
+def references(variants: Iterable[Expanded], factors: list[dict]) -> dict[str, str]:
+    """Factor -> its reference level (its ``reference``, else its first), of every
+    dimension and zip of the sweep ``factors`` (the study's ``$.sweep``)."""
+    named = {_factor_name(spec): spec.get("reference") for spec in factors if "values" in spec or "zip" in spec}
+    out: dict[str, str] = {}
+    for v in variants:
+        for factor, level in v.levels.items():
+            if factor in named:
+                out.setdefault(factor, named[factor] or level)
+    return out
+
+
+def _factor_name(spec: dict) -> str:
+    """The name of a dimension (its ``name``, else its first target's last part) or of
+    a zip (its dimensions' names joined with ``+``)."""
+    if "zip" in spec:
+        return "+".join(_factor_name(d) for d in spec["zip"])
+    return spec.get("name") or spec["set"][0].rpartition(".")[2]
 
 
 def _fail(file: Path, path: str, message: str):
@@ -98,7 +127,7 @@ def _dimension(file: Path, where: str, base: dict, spec: dict) -> list[Level]:
     patterns = spec["set"]
     values = spec["values"]
     names, labels = spec.get("names"), spec.get("labels")
-    factor = spec.get("name") or patterns[0].rpartition(".")[2]
+    factor = _factor_name(spec)
     for key, given in (("names", names), ("labels", labels)):
         if given is not None and len(given) != len(values):
             _fail(file, f"{where}.{key}", f"{len(given)} {key} for {len(values)} values")
@@ -120,17 +149,26 @@ def _dimension(file: Path, where: str, base: dict, spec: dict) -> list[Level]:
             _fail(file, f"{where}.names", "give the levels' names: a value that is an object names none")
         name = names[k] if names is not None else "-".join(_name(v) for v in row)
         swept[factor] = name
-        levels.append(Level(name, labels[k] if labels is not None else name, sets, swept))
+        levels.append(Level(name, labels[k] if labels is not None else name, sets, swept, factor))
+    _check_reference(file, where, spec, levels)
     return levels
+
+
+def _check_reference(file: Path, where: str, spec: dict, levels: list[Level]) -> None:
+    if "reference" in spec and spec["reference"] not in [lv.name for lv in levels]:
+        _fail(file, f"{where}.reference", f"no level is named '{spec['reference']}' "
+                                          f"(levels: {', '.join(lv.name for lv in levels)})")
 
 
 def _zip(file: Path, where: str, base: dict, spec: dict) -> list[Level]:
     parts = [_dimension(file, f"{where}.zip[{i}]", base, d) for i, d in enumerate(spec["zip"])]
     if len({len(p) for p in parts}) != 1:
         _fail(file, f"{where}.zip", f"dimensions of different lengths ({', '.join(str(len(p)) for p in parts)})")
-    return [Level("_".join(lv.name for lv in row), ", ".join(lv.label for lv in row),
-                  {k: v for lv in row for k, v in lv.sets.items()}, {k: v for lv in row for k, v in lv.swept.items()})
-            for row in zip(*parts)]
+    levels = [Level(name, ", ".join(lv.label for lv in row), {k: v for lv in row for k, v in lv.sets.items()},
+                    {k: v for lv in row for k, v in lv.swept.items()}, _factor_name(spec))
+              for row in zip(*parts) for name in ["_".join(lv.name for lv in row)]]
+    _check_reference(file, where, spec, levels)
+    return levels
 
 
 def _inverse(file: Path, where: str, dist: dict, u: np.ndarray) -> list:
@@ -167,7 +205,7 @@ def _samples(file: Path, where: str, base: dict, spec: dict) -> list[Level]:
     for k in range(n):
         sets = {t: drawn[p][k] for p in dists for t in _targets(file, f"{where}.distributions", base, p)}
         name = f"{factor}{k:0{digits}d}"
-        levels.append(Level(name, f"{factor} {k}", sets, {factor: name, **{p: drawn[p][k] for p in dists}}))
+        levels.append(Level(name, f"{factor} {k}", sets, {factor: name, **{p: drawn[p][k] for p in dists}}, factor))
     return levels
 
 
@@ -236,8 +274,11 @@ def expand(file: Path, base: dict, factors: list[dict], seed_targets: Callable[[
         for level in combo:
             changed |= apply(file, doc, level.sets)
             swept.update(level.swept)
+        seeding = [lv for lv in combo if SEED in lv.swept]
         variants.append(Expanded("_".join(lv.name for lv in combo), ", ".join(lv.label for lv in combo), doc,
-                                 frozenset(changed), swept))
+                                 frozenset(changed), swept, {lv.factor: lv.name for lv in combo if lv.factor},
+                                 seeding[0].swept[SEED] if seeding else None,
+                                 tuple(t for lv in seeding for t in lv.sets)))
     return variants
 
 

@@ -13,7 +13,6 @@ from pathlib import Path
 
 import numpy as np
 import pyarrow.parquet as pq
-import pytest
 
 from orchestrator.analysis import seeds
 
@@ -140,17 +139,18 @@ def test_a_study_run_again_runs_only_what_is_missing(tmp_path, fmus):
 def test_seed_statistics_are_numpys():
     from scipy import stats
     rng = np.random.default_rng(3)
-    labels, swept, rows = {}, {}, {}
+    labels, levels, seeds_of, rows = {}, {}, {}, {}
     for cond in ("a", "b"):
         for s in range(1, 9):
             name = f"{cond}_seed{s}"
-            labels[name], swept[name] = f"{cond}, seed {s}", {"c": cond, "seed": s}
+            labels[name], levels[name], seeds_of[name] = f"{cond}, seed {s}", {"c": cond}, (s,)
             rows[name] = {"rms_e_0-30": float(rng.lognormal()), "rms_tau": float(rng.normal(10, 2)),
                           "settling_0.01": None if s == 3 else float(s)}
-    labels["plain"], swept["plain"], rows["plain"] = "plain", {}, {"rms_e_0-30": 1.0, "rms_tau": 1.0,
-                                                                   "settling_0.01": 1.0}
-    groups = seeds.conditions(swept, labels)
-    assert groups == {"a": [f"a_seed{s}" for s in range(1, 9)], "b": [f"b_seed{s}" for s in range(1, 9)]}
+    labels["plain"], levels["plain"], seeds_of["plain"] = "plain", {}, ()
+    rows["plain"] = {"rms_e_0-30": 1.0, "rms_tau": 1.0, "settling_0.01": 1.0}
+    groups = seeds.conditions(seeds.Design(levels, seeds_of, {"c": "a"}), labels)
+    assert [(c.label, list(c.runs.values())) for c in groups] == [
+        (cond, [f"{cond}_seed{s}" for s in range(1, 9)]) for cond in ("a", "b")]
     records = {(r["condition"], r["column"]): r for r in seeds.table(rows, groups)}
     for cond in ("a", "b"):
         for column in ("rms_e_0-30", "rms_tau", "settling_0.01"):

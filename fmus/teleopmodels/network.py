@@ -35,12 +35,32 @@ from bisect import bisect_right
 from dataclasses import dataclass, field
 from math import exp, inf
 from pathlib import Path
-from typing import List, Optional, Sequence, Tuple
+from typing import Any, Callable, List, Optional, Sequence, Tuple
 
 from .delay import DelayModel
 from .filters import FirstOrder
-from .kinds import DelayKind, JitterKind, LossKind
+from .kinds import ChannelMode, DelayKind, JitterKind, LossKind
 from .timebase import nearest_tick, to_seconds
+
+
+def seed_reaches(value: Callable[[str], Any]) -> bool:
+    """Whether a DelayChannel's ``seed`` can change anything it delivers, from its
+    parameter values (``value(name)``): only in packet mode, and only through a jitter
+    of positive scale (every kind gives a constant jitter at scale 0) or a loss whose
+    outcome is not certain (a Bernoulli rate strictly between 0 and 1; Gilbert-Elliott
+    unless both states lose never, or both always). A study runs a condition that no
+    seed reaches once, not once per seed."""
+    if int(value("mode")) != ChannelMode.PACKET:
+        return False
+    if int(value("jitter_kind")) != JitterKind.NONE and float(value("jitter_scale")) > 0.0:
+        return True
+    kind = int(value("loss_kind"))
+    if kind == LossKind.BERNOULLI:
+        return 0.0 < float(value("loss_rate")) < 1.0
+    if kind == LossKind.GILBERT_ELLIOTT:
+        good, bad = float(value("ge_loss_good")), float(value("ge_loss_bad"))
+        return not (good == bad and (good <= 0.0 or good >= 1.0))
+    return False
 
 
 @dataclass(frozen=True)

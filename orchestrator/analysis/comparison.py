@@ -4,8 +4,9 @@ and the figures that overlay the variants (the paper's figures 10-13).
 One row per variant, from that run's metrics (:mod:`.metrics`), over both sides and
 both joints together:
 
-* RMS error over the run and over each force window: the RMS of the four error
-  signals together, ``sqrt(mean over side and joint of RMS^2)`` (rad);
+* RMS error over the run, over each analysis window and over each force window: the
+  RMS of the four error signals together, ``sqrt(mean over side and joint of RMS^2)``
+  (rad);
 * peak ``|e|`` in each force window: the largest over the four (rad);
 * time at which every ``|e|`` has first been below the threshold (start-up
   convergence), and time after which every ``|e|`` stays below it: the latest of
@@ -18,27 +19,37 @@ both joints together:
 * RMS torque: ``sqrt(mean of RMS tau^2)`` over the four torques (N m);
 * peak torque: the largest ``|tau|`` of the four (N m);
 * torque total variation: the sum over the four torques (N m);
-* the final ``omega_hat`` and ``||W_hat||`` and their late slopes: the larger of the
-  two sides' (N m, 1; N m/s, 1/s);
+* the final ``omega_hat`` and ``||W_hat||`` and their late slopes, per side (N m, 1;
+  N m/s, 1/s; missing for a controller without them);
 * energy (:mod:`.energy`): the least and the final value of the communication block's
   passivity observer ``E_obs`` and the operator's energy into the master (J);
+* the operator (:mod:`.contact`): per analysis window, its mean push ``|F_h|`` and the
+  master tip's mean distance from its start (N, m);
 * contact (:mod:`.contact`, when the environment's wall is on): first contact, the time
   from it to a stable contact, bounces, contact losses, peak contact force and
   penetration; per analysis window, the mean operator push and contact force along the
   normal, their ratio, the RMS of their difference and how deep the master's tip is
   past the wall's plane.
+
+A value a run does not have (a time never reached, a contact column of a run without
+a wall, an estimate of a controller without it, a window without samples) is missing:
+empty in ``comparison.csv``, ``null`` in ``comparison.parquet``, a dash in the tables
+(``never`` for a time never reached), never 0. Rows need not have the same columns:
+the table's columns are all of theirs, in the order they first appear.
 """
 from __future__ import annotations
 
 import csv
 import io
-from math import sqrt
+from math import isfinite, sqrt
 from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 from tabulate import tabulate
 
+from . import seeds
+from .convergence import TOLERANCE, convergence_table, write_convergence
 from .figures import plt, save_png
 from ..files import write_atomically
 
@@ -57,7 +68,8 @@ def row(metrics: dict) -> dict[str, float | None]:
         return sqrt(sum(v * v for v in values) / len(values))
 
     out: dict[str, float | None] = {}
-    for w in [f"{t0:g}-{t1:g}"] + windows:
+    analysed = list(dict.fromkeys([f"{t0:g}-{t1:g}", *joints[0]["rms_error"], *windows]))
+    for w in analysed:
         out[f"rms_e_{w}"] = rms([j["rms_error"][w] for j in joints])
     for w in windows:
         out[f"peak_e_{w}"] = max(j["peak_error_in_force_window"][w] for j in joints)
@@ -73,16 +85,18 @@ def row(metrics: dict) -> dict[str, float | None]:
     out["rms_tau"] = rms([j["rms_torque"] for j in joints])
     out["peak_tau"] = max(j["peak_torque"] for j in joints)
     out["tv_tau"] = sum(j["torque_total_variation"] for j in joints)
-    sides = list(metrics["sides"].values())
-    for name, final, key in (("omega", "final_omega_hat", "omega_hat"), ("w", "final_W_norm", "W_norm")):
-        out[f"{name}_final"] = max(side[final] for side in sides)
-        slopes = [side["late_slope"][key] for side in sides]
-        out[f"{name}_slope"] = None if None in slopes else max(slopes)
+    for side_name, side in metrics["sides"].items():
+        for name, final, key in (("omega", "final_omega_hat", "omega_hat"), ("w", "final_W_norm", "W_norm")):
+            out[f"{name}_final_{side_name}"] = side[final]
+            out[f"{name}_slope_{side_name}"] = side["late_slope"][key]
     energy = metrics.get("energy")
     if energy:
         out["obs_min"] = energy["block"]["min"]
         out["obs_final"] = energy["block"]["final"]
         out["energy_operator"] = energy["operator"]
+    for w, m in metrics.get("operator", {}).get("windows", {}).items():
+        out[f"push_{w}"] = m["mean_push"]
+        out[f"travel_{w}"] = m["mean_master_travel"]
     contact = metrics.get("contact")
     if contact:
         for key, column in (("first_contact", "first_contact"), ("time_to_stable_contact", "stable_after"),
@@ -95,7 +109,7 @@ def row(metrics: dict) -> dict[str, float | None]:
             out[f"ratio_{w}"] = m["force_ratio"]
             out[f"ftrack_{w}"] = m["rms_force_tracking_error"]
             out[f"depth_{w}"] = m["mean_master_depth"]
-    return out
+    return {k: None if isinstance(v, float) and not isfinite(v) else v for k, v in out.items()}
 
 
 #: Row key prefix -> (heading, short heading for the terminal, unit); {} is the window
@@ -108,16 +122,18 @@ _HEADINGS = {
     "presettle_": ("abs(e) stays < {} rad until the first force after", "|e|<{} pre-force", "s"),
     "rms_dq_": ("RMS dq {} s", "RMS dq {}", "rad/s"),
     "p2p_q_": ("peak-to-peak q {} s", "p-p q {}", "rad"),
-    "omega_final": ("final omega_hat{}", "omega_hat{}", "N m"),
-    "omega_slope": ("omega_hat late slope{}", "omega' late{}", "N m/s"),
-    "w_final": ("final norm W_hat{}", "|W_hat|{}", "1"),
-    "w_slope": ("norm W_hat late slope{}", "|W|' late{}", "1/s"),
+    "omega_final_": ("final omega_hat, {}", "omega_hat {}", "N m"),
+    "omega_slope_": ("omega_hat late slope, {}", "omega' late {}", "N m/s"),
+    "w_final_": ("final norm W_hat, {}", "|W_hat| {}", "1"),
+    "w_slope_": ("norm W_hat late slope, {}", "|W|' late {}", "1/s"),
     "rms_tau": ("RMS tau{}", "RMS tau{}", "N m"),
     "peak_tau": ("peak abs(tau){}", "peak |tau|{}", "N m"),
     "tv_tau": ("TV tau{}", "TV tau{}", "N m"),
     "obs_min": ("least E_obs{}", "min E_obs{}", "J"),
     "obs_final": ("final E_obs{}", "E_obs end{}", "J"),
     "energy_operator": ("operator's energy in{}", "E operator{}", "J"),
+    "push_": ("operator's mean push {} s", "push {}", "N"),
+    "travel_": ("master's mean travel {} s", "travel {}", "m"),
     "first_contact": ("first contact{}", "contact at{}", "s"),
     "stable_after": ("stable contact after{}", "stable after{}", "s"),
     "bounces": ("bounces{}", "bounces{}", "1"),
@@ -132,7 +148,7 @@ _HEADINGS = {
 }
 
 
-def _heading(key: str, short: bool = False) -> str:
+def heading(key: str, short: bool = False) -> str:
     """Column heading of a row key; ``short`` leaves the unit to the table's caption."""
     for prefix, (long_form, short_form, unit) in _HEADINGS.items():
         if key.startswith(prefix):
@@ -141,36 +157,51 @@ def _heading(key: str, short: bool = False) -> str:
     raise KeyError(key)
 
 
+#: Row key prefixes of times, whose missing value is a time never reached.
+_TIMES = ("reaching_", "settling_", "presettle_", "first_contact", "stable_after")
+
+
 def _cells(values: dict, keys: Sequence[str]) -> list[str]:
-    """A row's values for display: 4 significant digits, ``never`` for a time never reached."""
-    return ["never" if values[k] is None else f"{values[k]:.4g}" for k in keys]
+    """A row's values for display: 4 significant digits; a missing value is ``never``
+    for a time never reached and ``-`` otherwise."""
+    def cell(k: str) -> str:
+        v = values.get(k)
+        if v is None:
+            return "never" if k in values and k.startswith(_TIMES) else "-"
+        return f"{v:.4g}"
+    return [cell(k) for k in keys]
+
+
+def columns(rows: Sequence[tuple[str, dict]]) -> list[str]:
+    """Every column any row has, in the order they first appear."""
+    return list(dict.fromkeys(k for _, values in rows for k in values))
 
 
 def terminal_table(rows: Sequence[tuple[str, dict]], title: str):
     """The comparison as a rich table, for the terminal."""
     from rich.table import Table
 
-    keys = list(rows[0][1])
+    keys = columns(rows)
     table = Table(title=title, caption="e, q in rad, dq in rad/s, times in s, tau in N m; see comparison.md")
     table.add_column("controller")
     for k in keys:
-        table.add_column(_heading(k, short=True), justify="right")
+        table.add_column(heading(k, short=True), justify="right")
     for label, values in rows:
         table.add_row(label, *_cells(values, keys))
     return table
 
 
 def write_table(out: Path, rows: Sequence[tuple[str, dict]], title: str) -> None:
-    """``comparison.csv`` (exact numbers, empty for never) and ``comparison.md``."""
-    keys = list(rows[0][1])
+    """``comparison.csv`` (exact numbers, empty where missing) and ``comparison.md``."""
+    keys = columns(rows)
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(["controller"] + keys)
     for label, values in rows:
-        writer.writerow([label] + ["" if values[k] is None else repr(values[k]) for k in keys])
+        writer.writerow([label] + ["" if values.get(k) is None else repr(values[k]) for k in keys])
     write_atomically(out / "comparison.csv", buf.getvalue())
     body = [[label] + _cells(values, keys) for label, values in rows]
-    table = tabulate(body, headers=["controller"] + [_heading(k) for k in keys], tablefmt="github",
+    table = tabulate(body, headers=["controller"] + [heading(k) for k in keys], tablefmt="github",
                      disable_numparse=True)
     write_atomically(out / "comparison.md", f"# {title}\n\n{table}\n\nSee the README for how each column is computed.\n")
 
@@ -218,7 +249,7 @@ def write_metric_figure(path: Path, spec: dict, xs: dict[str, float], rows: dict
     """Every column of the comparison table against the variants' setting ``xs``, one
     panel a column (a column a variant lacks, or whose value is ``never``, is a gap)."""
     names = sorted(rows, key=lambda n: xs[n])
-    keys = list(rows[names[0]])
+    keys = columns([(n, rows[n]) for n in names])
     cols = 4
     fig, axes = plt.subplots((len(keys) + cols - 1) // cols, cols, figsize=(13, 2.4 * ((len(keys) + cols - 1) // cols)),
                              squeeze=False)
@@ -228,7 +259,7 @@ def write_metric_figure(path: Path, spec: dict, xs: dict[str, float], rows: dict
         ax.plot(x, y, "o-", lw=1.0, ms=4)
         if spec.get("log", True):
             ax.set_xscale("log")
-        ax.set_title(_heading(key), fontsize=8)
+        ax.set_title(heading(key), fontsize=8)
         ax.grid(alpha=0.3)
         ax.tick_params(labelsize=7)
     for ax in list(axes.flat)[len(keys):]:
@@ -251,25 +282,27 @@ def write_parquet(out: Path, labels: dict[str, str], swept: dict[str, dict], by_
 
     swept_keys = list(dict.fromkeys(k for name in by_name for k in swept.get(name, {})))
     mixed = {k for k in swept_keys if len({type(swept[n][k]) for n in by_name if k in swept.get(n, {})}) > 1}
+    keys = columns(list(by_name.items()))
     records = []
     for name, values in by_name.items():
         given = swept.get(name, {})
         records.append({"variant": name, "label": labels[name],
                         **{k: (str(given[k]) if k in mixed else given[k]) if k in given else None for k in swept_keys},
-                        **values})
+                        **{k: values.get(k) for k in keys}})
     with replacing(out / "comparison.parquet") as tmp:
         pq.write_table(pa.Table.from_pylist(records), tmp)
 
 
 def write_comparison(out: Path, title: str, labels: dict[str, str], figures: Sequence[dict],
                      results: dict, metric_figures: Sequence[tuple[dict, dict[str, float]]] = (),
-                     swept: dict[str, dict] | None = None) -> tuple[list[tuple[str, dict]], list[str]]:
+                     swept: dict[str, dict] | None = None, design: seeds.Design | None = None,
+                     convergence: tuple[dict, dict[str, float]] | None = None) -> tuple[list[tuple[str, dict]], list[str]]:
     """Write the table over the variants that ran (``comparison.csv``, ``.md`` and, with
-    each variant's ``swept`` values, ``.parquet``), the statistics over seeds where
-    variants differ only by seed (:mod:`.seeds`), the figures whose variants all ran
-    and the metric figures over those that ran; returns the table's rows and the names
-    of the figures left out."""
-    from . import seeds
+    each variant's ``swept`` values, ``.parquet``), the statistics over seeds and the
+    paired differences of a sweep's ``design`` (:mod:`.seeds`), the convergence of
+    every column against a setting (:mod:`.convergence`), the figures whose variants
+    all ran and the metric figures over those that ran; returns the table's rows and
+    the names of the figures left out."""
 
     ok = {name: r for name, r in results.items() if r.error is None}
     by_name = {name: row(r.metrics) for name, r in ok.items()}
@@ -277,7 +310,12 @@ def write_comparison(out: Path, title: str, labels: dict[str, str], figures: Seq
     if rows:
         write_table(out, rows, title)
         write_parquet(out, labels, swept or {}, by_name)
-        seeds.write_statistics(out, title, by_name, seeds.conditions(swept or {}, labels))
+        if design is not None:
+            seeds.write_statistics(out, title, by_name, design, labels)
+        if convergence is not None:
+            spec, xs = convergence
+            steps = {name: xs[name] for name in by_name}
+            write_convergence(out, title, convergence_table(by_name, steps, spec.get("tolerance", TOLERANCE)))
         for spec, xs in metric_figures:
             write_metric_figure(out / spec["file"], spec, xs, by_name)
     skipped = []
