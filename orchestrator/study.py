@@ -259,10 +259,10 @@ def variant_system(study: Study, variant: Variant) -> System:
 DATASET = "timeseries"
 
 
-#: The modules that make a study's tables, figures and tasks, not a variant's results:
-#: a change to them alone leaves the cached results valid.
+#: The modules that make a study's tables, figures and tasks, or analyse results after
+#: the fact, not a variant's results: a change to them alone leaves the cached results valid.
 STUDY_SIDE = {"study.py", "sweep.py", "engine.py", "cli.py", "bench.py", "analysis/comparison.py",
-              "analysis/seeds.py", "analysis/convergence.py", "study.schema.json"}
+              "analysis/seeds.py", "analysis/convergence.py", "analysis/recurrence.py", "study.schema.json"}
 
 
 def code_digest() -> str:
