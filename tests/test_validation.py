@@ -101,6 +101,12 @@ for name in ("first", "second"):
 for fmu in alive:  # the whole life cycle: an instance left to the interpreter's exit is not one
     fmu.terminate()
     fmu.freeInstance()
+print("both freed", flush=True)
+# pythonfmu 0.7.0 can corrupt its heap at the interpreter's exit after the instances are
+# gone, in some memory layouts (FMI-NOTES: "corrupted double-linked list"); that is not
+# what this test is about, and a process boundary contains it: leave without finalizing
+import os
+os._exit(0)
 """
 
 
@@ -109,4 +115,4 @@ def test_two_instances_live_in_one_process(fmus, model):
     # In a subprocess: pythonfmu 0.7.0 crashed the host on the second instance of a
     # model class that inherits its __init__ (every scenario has two controllers).
     proc = subprocess.run([sys.executable, "-c", _TWO_INSTANCES, str(fmus[model])], capture_output=True, text=True)
-    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.returncode == 0 and proc.stdout == "both freed\n", proc.stderr[-2000:]
