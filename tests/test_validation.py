@@ -111,8 +111,10 @@ os._exit(0)
 
 
 @pytest.mark.parametrize("model", sorted(build.MODELS))
-def test_two_instances_live_in_one_process(fmus, model):
+def test_two_instances_live_in_one_process(fmus, model, tmp_path):
     # In a subprocess: pythonfmu 0.7.0 crashed the host on the second instance of a
-    # model class that inherits its __init__ (every scenario has two controllers).
-    proc = subprocess.run([sys.executable, "-c", _TWO_INSTANCES, str(fmus[model])], capture_output=True, text=True)
+    # model class that inherits its __init__ (every scenario has two controllers). In a
+    # folder of its own: a Recorder writes its file into the working folder.
+    proc = subprocess.run([sys.executable, "-c", _TWO_INSTANCES, str(fmus[model])], capture_output=True, text=True,
+                          cwd=tmp_path)
     assert proc.returncode == 0 and proc.stdout == "both freed\n", proc.stderr[-2000:]
