@@ -4,6 +4,7 @@ What is connected, how it is stepped, what is recorded, each in its own place:
 
 * :mod:`.scenario`   - the system structure read and validated from a scenario file
 * :mod:`.build`      - which FMUs the project builds, and building them when stale
+* :mod:`.cache`      - the per-user folder they are built into
 * :mod:`.packaging`  - packaging one FMU (runs in a subprocess)
 * :mod:`.slave`      - one FMU instance behind checked, preallocated FMI calls
 * :mod:`.layout`     - the value vector: which outputs are read, where they live
@@ -18,7 +19,7 @@ What is connected, how it is stepped, what is recorded, each in its own place:
 * :mod:`.run`        - one run of a scenario into its results folder
 * :mod:`.study`      - a comparison study: one base scenario, many variants
 * :mod:`.ssp`, :mod:`.container` - the system for other tools (SSP, fmucontainer)
-* :mod:`.cli`        - the ``python -m orchestrator`` commands
+* :mod:`.cli`        - the ``teleop-cosim`` (``python -m orchestrator``) commands
 
 Time is the integer tick count of :mod:`teleopmodels.timebase`, shared with the FMUs.
 """

@@ -2,26 +2,28 @@
 
 The sources are ``fmus/fmu_*.py`` plus the ``teleopmodels`` package they bundle,
 and the models in C (``fmus/c/``: ``name.c`` and its ``name.xml`` model description,
-sharing ``fmu_common.h``, compiled here against the FMI 2.0 headers that fmpy ships); the FMUs go to the git-ignored
-``build/fmus/``. An FMU is stale when the SHA-256 of
-its sources (script, models package, packaging code, pythonfmu version) differs
-from the one recorded beside it at its last build. Each build runs in a fresh
-interpreter (see :mod:`.packaging`).
+sharing ``fmu_common.h``, compiled here against the FMI 2.0 headers that fmpy ships),
+installed with the package as ``teleop_fmus``. The FMUs go to the user's cache
+(:mod:`.cache`), at ``fmus/<digest>/<Model>.fmu`` with the digest the SHA-256 of their
+sources (script, models package, packaging code, pythonfmu version): an FMU is built
+when the one for its sources is missing. Each build runs in a fresh interpreter (see
+:mod:`.packaging`).
 """
 from __future__ import annotations
 
 import hashlib
 import subprocess
 import sys
+import tempfile
 from importlib.metadata import version
+from importlib.util import find_spec
 from pathlib import Path
 
-from .files import write_atomically
-from .packaging import description_of
+from . import cache
+from .packaging import MODELS_PACKAGE, description_of
 
-PROJECT = Path(__file__).resolve().parent.parent
-SOURCES = PROJECT / "fmus"
-BUILD = PROJECT / "build" / "fmus"
+#: The FMU sources (the installed ``teleop_fmus``: ``fmus/`` of a checkout).
+SOURCES = Path(find_spec("teleop_fmus").origin).parent
 
 #: Model name (the FMU's modelIdentifier) -> FMU script in fmus/.
 MODELS = {
@@ -64,6 +66,13 @@ def is_c_model(model: str) -> bool:
     return MODELS[model].endswith(".c")
 
 
+def models_package() -> Path:
+    """The folder of the models package the pythonfmu FMUs bundle: beside the scripts
+    in a checkout, the installed ``teleopmodels`` otherwise."""
+    beside = SOURCES / MODELS_PACKAGE
+    return beside if beside.is_dir() else Path(find_spec(MODELS_PACKAGE).origin).parent
+
+
 def source_hash(model: str) -> str:
     """SHA-256 over everything the FMU of ``model`` is built from."""
     h = hashlib.sha256()
@@ -73,8 +82,8 @@ def source_hash(model: str) -> str:
         files += [description_of(source), *sorted(source.parent.glob("*.h"))]
         tools = ("fmpy",)  # the FMI headers
     else:
-        files += sorted(f for f in (SOURCES / "teleopmodels").rglob("*")
-                        if f.is_file() and "__pycache__" not in f.parts)
+        files += sorted(f for f in models_package().rglob("*")
+                        if f.is_file() and "__pycache__" not in f.parts and f.suffix != ".pyc")
         tools = ("pythonfmu",)
     for f in files:
         h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
@@ -84,31 +93,31 @@ def source_hash(model: str) -> str:
 
 
 def fmu_path(model: str) -> Path:
-    return BUILD / f"{model}.fmu"
+    """Where the FMU of ``model``'s current sources is (or goes) in the cache."""
+    return cache.root() / "fmus" / source_hash(model)[:16] / f"{model}.fmu"
 
 
 def is_stale(model: str) -> bool:
-    stamp = fmu_path(model).with_suffix(".sha256")
-    return not fmu_path(model).is_file() or not stamp.is_file() or stamp.read_text().strip() != source_hash(model)
+    """Whether the FMU of ``model``'s current sources is missing."""
+    return not fmu_path(model).is_file()
 
 
 def build(model: str) -> Path:
-    """Build one FMU (in a subprocess) and record its source hash."""
-    BUILD.mkdir(parents=True, exist_ok=True)
+    """Build one FMU (a pythonfmu one in a subprocess) into the cache."""
     out = fmu_path(model)
+    out.parent.mkdir(parents=True, exist_ok=True)
     if is_c_model(model):
         from .packaging import CompileError, package_c
         try:
             package_c(SOURCES / MODELS[model], out)
         except CompileError as exc:
             raise BuildError(f"building {model} from fmus/{MODELS[model]} failed:\n{exc}") from None
-        write_atomically(out.with_suffix(".sha256"), source_hash(model) + "\n")
         return out
-    proc = subprocess.run([sys.executable, "-m", "orchestrator.packaging", str(SOURCES / MODELS[model]), str(out)],
-                          cwd=PROJECT, capture_output=True, text=True)
+    with tempfile.TemporaryDirectory(prefix="teleop_build_") as cwd:  # nothing lands where we were started
+        proc = subprocess.run([sys.executable, "-m", "orchestrator.packaging", str(SOURCES / MODELS[model]), str(out),
+                               str(models_package())], cwd=cwd, capture_output=True, text=True)
     if proc.returncode != 0:
         raise BuildError(f"building {model} from fmus/{MODELS[model]} failed:\n{proc.stdout}{proc.stderr}")
-    write_atomically(out.with_suffix(".sha256"), source_hash(model) + "\n")
     return out
 
 

@@ -1,4 +1,5 @@
-"""The ``python -m orchestrator`` commands: run, compare, export-ssp, export-container, build, bench."""
+"""The commands of ``teleop-cosim`` (also ``python -m orchestrator``): run, compare,
+export-ssp, export-container, make-trace, build, bench."""
 from __future__ import annotations
 
 import argparse
@@ -10,7 +11,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.markup import escape
 
-from . import build, container, coupling, loops, ssp, writers
+from . import build, container, coupling, loops, provenance, ssp, writers
 from .algorithm import RunInterrupted
 from .analysis import comparison, seeds
 from .bench import BenchError, bench, loops_to_time
@@ -67,7 +68,15 @@ def _recording_args(p: argparse.ArgumentParser) -> None:
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m orchestrator", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="teleop-cosim", description="Co-simulation of bilateral teleoperation over a delayed network: FMI 2.0 "
+        "FMUs stepped by an fmpy master algorithm. 'teleop-cosim COMMAND --help' says more of each command.")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {provenance.project_version()}")
+    parser.add_argument("-v", "--verbose", action="count", default=0,
+                        help="say more on stderr: -v info, -vv debug (run.log has everything)")
+    parser.add_argument("-q", "--quiet-log", dest="quiet_log", action="store_true", help="errors only on stderr")
+    parser.add_argument("--log-level", choices=("debug", "info", "warning", "error"),
+                        help="the level of the messages on stderr (default warning)")
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run a scenario and write results/<scenario>/")
     _experiment_args(run)
@@ -99,7 +108,7 @@ def _parser() -> argparse.ArgumentParser:
     tr.add_argument("--seed", type=int, default=2026, help="random seed (default 2026, the bundled trace's)")
     tr.add_argument("--duration", type=_positive(float), default=30.0, help="length (s, default 30)")
     tr.add_argument("--period", type=_positive(float), default=0.001, help="time between packets (s, default 0.001)")
-    b = sub.add_parser("build", help="build the project's FMUs into build/fmus/ and the native loop into build/native/ "
+    b = sub.add_parser("build", help="build the project's FMUs and the native loop into the per-user cache "
                                      "(only stale ones unless --force)")
     b.add_argument("models", nargs="*", choices=[[]] + list(build.MODELS), help="models to build (default all)")
     b.add_argument("--force", action="store_true", help="rebuild even if up to date")
@@ -206,11 +215,21 @@ def _out_folder(given: Path | None, file: Path) -> Path:
     return out
 
 
+def _log_level(args: argparse.Namespace) -> int:
+    """The stderr level: ``--log-level``, else ``-q`` (error) or ``-v`` (info, -vv
+    debug), else warning."""
+    if args.log_level:
+        return getattr(logging, args.log_level.upper())
+    if args.quiet_log:
+        return logging.ERROR
+    return {0: logging.WARNING, 1: logging.INFO}.get(args.verbose, logging.DEBUG)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     console = Console(stderr=True, soft_wrap=True)  # a message stays one line: grep finds a path whole
     stderr = logging.StreamHandler()
-    stderr.setLevel(logging.WARNING)  # details go to results/<scenario>/run.log
+    stderr.setLevel(_log_level(args))  # details go to results/<scenario>/run.log
     stderr.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
     stderr.addFilter(lambda record: getattr(record, "console", True))  # the error line is printed below, once
     logging.getLogger().addHandler(stderr)

@@ -224,12 +224,14 @@ def complete_model_description(xml: bytes, units: dict[str, str], feedthrough: b
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
 
 
-def package(script: Path, fmu_path: Path) -> None:
-    """Build ``script`` into ``fmu_path`` (written atomically) with the models package."""
+def package(script: Path, fmu_path: Path, models_dir: Path | None = None) -> None:
+    """Build ``script`` into ``fmu_path`` (written atomically) with the models package
+    ``models_dir`` (default: the ``teleopmodels`` folder beside the script)."""
     from pythonfmu.builder import FmuBuilder, get_model_class
 
     script = script.resolve()
-    models_dir = script.parent / MODELS_PACKAGE
+    models_dir = (models_dir or script.parent / MODELS_PACKAGE).resolve()
+    sys.path.insert(0, str(models_dir.parent))
     sys.path.insert(0, str(script.parent))
     cls = get_model_class(script)
     instance = cls(instance_name="packaging")
@@ -297,6 +299,6 @@ def package_c(source: Path, fmu_path: Path) -> None:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 3:
-        sys.exit("usage: python -m orchestrator.packaging SCRIPT.py OUT.fmu")
-    package(Path(sys.argv[1]), Path(sys.argv[2]))
+    if len(sys.argv) not in (3, 4):
+        sys.exit("usage: python -m orchestrator.packaging SCRIPT.py OUT.fmu [MODELS_PACKAGE_FOLDER]")
+    package(Path(sys.argv[1]), Path(sys.argv[2]), Path(sys.argv[3]) if len(sys.argv) == 4 else None)

@@ -17,7 +17,8 @@ from pathlib import Path
 from . import isolation
 from .scenario import System
 
-PACKAGES = ("fmpy", "pythonfmu", "numpy", "scipy", "matplotlib", "pyarrow", "jsonschema", "rich", "tabulate")
+PACKAGES = ("fmpy", "pythonfmu", "numpy", "scipy", "matplotlib", "pyarrow", "jsonschema", "rich", "tabulate", "dask",
+            "distributed", "platformdirs")
 
 
 def _sha256(path: Path) -> str:
@@ -33,6 +34,32 @@ def _model_sources_hash(fmu: Path) -> str:
             if name != "modelDescription.xml":
                 h.update(name.encode() + b"\0" + z.read(name))
     return h.hexdigest()
+
+
+def project_version() -> str:
+    """This package's version, with the git commit (and ``+dirty`` for uncommitted
+    changes) when it runs from a git checkout."""
+    import subprocess
+
+    try:
+        text = version("teleop-cosim")
+    except PackageNotFoundError:
+        text = "unknown"
+    here = Path(__file__).resolve().parent
+    try:
+        commit = subprocess.run(["git", "-C", str(here), "rev-parse", "--short", "HEAD"], capture_output=True,
+                                text=True, timeout=10)
+        if commit.returncode != 0:
+            return text
+        toplevel = subprocess.run(["git", "-C", str(here), "rev-parse", "--show-toplevel"], capture_output=True,
+                                  text=True, timeout=10).stdout.strip()
+        if Path(toplevel).resolve() != here.parent:  # installed inside somebody else's repository
+            return text
+        dirty = subprocess.run(["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):  # no git
+        return text
+    return f"{text} (commit {commit.stdout.strip()}{'+dirty' if dirty else ''})"
 
 
 def provenance(system: System, argv: list[str]) -> dict:
@@ -52,6 +79,7 @@ def provenance(system: System, argv: list[str]) -> dict:
     return {
         "scenario": {"file": str(system.file), "sha256": _sha256(system.file)},
         "fmus": list(fmus.values()),
+        "project": project_version(),
         "packages": versions,
         "python": sys.version,
         "platform": platform.platform(),

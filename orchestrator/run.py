@@ -38,7 +38,6 @@ from .scenario import ScenarioError, System, load, with_overrides
 from .writers import FORMATS, Column
 from .writers.memory import Table
 
-RESULTS = build.PROJECT / "results"
 LOG = logging.getLogger("orchestrator")
 
 
@@ -110,12 +109,13 @@ RESERVE = 1 << 16
 
 
 def results_folder(file: Path) -> Path:
-    """``results/<name of the scenario or study file>``; a name that is no folder name
-    (``.``, ``..``, empty) is a :class:`ScenarioError` (give ``--out``)."""
+    """``results/<name of the scenario or study file>`` under the working directory; a
+    name that is no folder name (``.``, ``..``, empty) is a :class:`ScenarioError`
+    (give ``--out``)."""
     name = Path(file).stem
     if name in ("", ".", ".."):  # a stem holds no separator
         raise ScenarioError(file, "$", f"the file name gives no results folder name ('{name}'): give --out")
-    return RESULTS / name
+    return Path.cwd() / "results" / name
 
 
 class _RunLog(logging.Handler):

@@ -8,7 +8,7 @@ start to the stop time:
 
 * ``python`` (:mod:`.reference`): the reference, in plain Python over ctypes;
 * ``native`` (:mod:`.native`): the same loop in C (``native.c``), compiled on first use
-  into ``build/native/`` (a C compiler is needed), calling the FMI functions that fmpy
+  into the per-user cache (:mod:`..cache`; a C compiler is needed), calling the FMI functions that fmpy
   loaded through their addresses.
 
 Both make the same FMI calls, in the same order, with the same arguments (the same

@@ -6,9 +6,9 @@ value references and buffers, exactly the arguments the reference loop passes. T
 loop runs whole blocks of steps on it and returns with the rows, or at the first
 call that failed, which is then raised here as the reference loop raises it.
 
-The library is compiled on first use into ``build/native/`` (rebuilt when
-``native.c`` or the compiler flags change; written atomically, so concurrent
-processes can build it at once).
+The library is compiled on first use into the cache's ``native/`` (:mod:`..cache`;
+named by the digest of ``native.c`` and the compiler flags, so a change builds a new
+one; written atomically, so concurrent processes can build it at once).
 """
 from __future__ import annotations
 
@@ -21,11 +21,12 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import cache
 from . import BLOCK, HANDOVER_SECONDS, Block, Stepping
 from .reference import step_failed
 
 SOURCE = Path(__file__).with_name("native.c")
-FOLDER = Path(__file__).resolve().parent.parent.parent / "build" / "native"
+FOLDER = cache.root() / "native"
 #: The C loop's operation kinds (``enum`` in native.c).
 FILL, CAST_IN, SET, STEP, GET, CAST_OUT = range(6)
 #: What ``teleop_steps`` returns.
