@@ -14,6 +14,7 @@ from rich.markup import escape
 from . import build, container, coupling, loops, provenance, ssp, writers
 from .algorithm import RunInterrupted
 from .analysis import comparison, seeds
+from .analysis.summary import console_for_output
 from .bench import BenchError, bench, loops_to_time
 from .build import BuildError
 from .files import FolderInUse, write_atomically
@@ -194,7 +195,7 @@ def _compare(args, console: Console) -> Path:
                                                 {name: v.swept for name, v in study.variants.items()}, design,
                                                 study.convergence)
     if 0 < len(rows) <= TERMINAL_ROWS:
-        Console().print(comparison.terminal_table(rows, study.file.name))
+        console_for_output().print(comparison.terminal_table(rows, study.file.name))
     elif rows:
         console.print(f"{len(rows)} variants: the table is in {escape(str(out / 'comparison.md'))}")
     failed = {name: r.error for name, r in results.items() if r.error}

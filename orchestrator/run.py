@@ -29,7 +29,7 @@ from . import build, loops, provenance, ssp
 from .algorithm import MasterAlgorithm, RunInterrupted, RunStats
 from .analysis import figures
 from .analysis.metrics import MetricsObserver
-from .analysis.summary import print_summary
+from .analysis.summary import print_summary, write_summary
 from .files import GrowingFile, clear, locked, write_atomically
 from .observers import Observer
 from .observers.progress import terminal_progress
@@ -102,7 +102,8 @@ def _stop_on_signals(algorithm: MasterAlgorithm) -> Iterator[None]:
 
 
 #: What a run writes into its folder (and removes, from an earlier run, when it starts).
-RESULT_FILES = ("run.json", "run.log", "metrics.json", "energy.csv", "fig*_*.png", "timeseries.*", ".reserve")
+RESULT_FILES = ("run.json", "run.log", "metrics.json", "summary.txt", "energy.csv", "fig*_*.png", "timeseries.*",
+                ".reserve")
 #: Bytes a run holds in its results folder (``.reserve``) and gives back when it ends,
 #: so that a full disk still leaves room to say how it ended (run.json, metrics.json).
 RESERVE = 1 << 16
@@ -193,6 +194,7 @@ def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool
                 figures.write_energy_figure(out, *metrics.energy_table())
                 if metrics.contact:
                     figures.write_contact_figure(out, system.analysis, metrics.contact, t, data, table.columns)
+            write_summary(out, result, stats.steps, stats.wall_time)
             if not quiet:
                 print_summary(result, stats.steps, stats.wall_time)
             return result, stats

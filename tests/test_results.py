@@ -237,3 +237,26 @@ def test_an_ssp_run_stopped_by_sigterm_leaves_no_temporary_folder(tmp_path, fmus
     assert proc.returncode == 143, stderr
     assert not list(tmp.iterdir())
     assert json.loads((out / "run.json").read_text())["status"] == "interrupted"
+
+
+def test_the_summary_cuts_no_number_in_a_log_or_a_narrow_terminal(tmp_path, fmus):
+    import io
+
+    from rich.console import Console
+
+    from orchestrator.analysis.summary import print_summary
+
+    out = tmp_path / "run"
+    proc = subprocess.run([sys.executable, "-m", "orchestrator", "run", str(SCENARIOS / "paper_1ms.json"), "--stop", "0.5",
+                           "--no-figures", "--out", str(out)], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    written = (out / "summary.txt").read_text()
+    for side in metrics["sides"].values():  # a log (not a terminal) and summary.txt: every number whole
+        for joint in side["joints"].values():
+            for value in (joint["rms_torque"], joint["torque_total_variation"]):
+                assert f"{value:.4g}" in proc.stdout and f"{value:.4g}" in written
+    assert "…" not in proc.stdout and "…" not in written
+    narrow = io.StringIO()
+    print_summary(metrics, 1, 1.0, Console(file=narrow, width=60, force_terminal=True, color_system=None))
+    assert "…" not in narrow.getvalue()  # folded onto more lines, never cut

@@ -183,9 +183,9 @@ def terminal_table(rows: Sequence[tuple[str, dict]], title: str):
 
     keys = columns(rows)
     table = Table(title=title, caption="e, q in rad, dq in rad/s, times in s, tau in N m; see comparison.md")
-    table.add_column("controller")
+    table.add_column("controller", overflow="fold")
     for k in keys:
-        table.add_column(heading(k, short=True), justify="right")
+        table.add_column(heading(k, short=True), justify="right", overflow="fold")
     for label, values in rows:
         table.add_row(label, *_cells(values, keys))
     return table

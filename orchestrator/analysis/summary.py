@@ -1,8 +1,27 @@
-"""The table printed at the end of a run: one row per side and joint."""
+"""The table printed at the end of a run: one row per side and joint.
+
+No number is cut: a column too narrow for its numbers folds them onto the next line,
+and output that is no terminal (a log file, CI) is laid out 200 columns wide. The
+same summary goes into the run folder as ``summary.txt``.
+"""
 from __future__ import annotations
+
+import io
+from pathlib import Path
 
 from rich.console import Console
 from rich.table import Table
+
+from ..files import write_atomically
+
+#: The width of output that is no terminal, and of summary.txt.
+WIDE = 200
+
+
+def console_for_output() -> Console:
+    """A console on stdout: the terminal's width, or :data:`WIDE` when stdout is no terminal."""
+    console = Console()
+    return console if console.is_terminal else Console(width=WIDE)
 
 #: Energy (J) below which a negative passivity observer is the sums' rounding, not activity.
 ROUNDING = 1e-9
@@ -11,22 +30,22 @@ ROUNDING = 1e-9
 def print_summary(metrics: dict, steps: int, wall_time: float, console: Console | None = None) -> None:
     """Print the run's synchronization and torque metrics (``metrics.json``'s content)
     with its step count and wall time (s)."""
-    console = console or Console()
+    console = console or console_for_output()
     windows = [f"{a:g}-{b:g}" for a, b in metrics["force_windows"]]
     t0, t1 = metrics["time_span"]
     table = Table(title=f"Synchronization over {t0:g}-{t1:g} s ({steps} steps, {wall_time:.2f} s wall)")
-    table.add_column("side / joint")
-    table.add_column("RMS e (rad)", justify="right")
+    table.add_column("side / joint", overflow="fold")
+    table.add_column("RMS e (rad)", justify="right", overflow="fold")
     for w in windows:
-        table.add_column(f"peak |e| {w} s", justify="right")
-    table.add_column(f"|e| < {metrics['settle_threshold']:g} after (s)", justify="right")
-    table.add_column("... until the first force (s)", justify="right")
+        table.add_column(f"peak |e| {w} s", justify="right", overflow="fold")
+    table.add_column(f"|e| < {metrics['settle_threshold']:g} after (s)", justify="right", overflow="fold")
+    table.add_column("... until the first force (s)", justify="right", overflow="fold")
     quiet = "{:g}-{:g}".format(*metrics["quiet_windows"][-1]) if metrics["quiet_windows"] else None
     if quiet:
-        table.add_column(f"RMS dq {quiet} s (rad/s)", justify="right")
-        table.add_column(f"p-p q {quiet} s (rad)", justify="right")
-    table.add_column("RMS tau (N m)", justify="right")
-    table.add_column("TV tau (N m)", justify="right")
+        table.add_column(f"RMS dq {quiet} s (rad/s)", justify="right", overflow="fold")
+        table.add_column(f"p-p q {quiet} s (rad)", justify="right", overflow="fold")
+    table.add_column("RMS tau (N m)", justify="right", overflow="fold")
+    table.add_column("TV tau (N m)", justify="right", overflow="fold")
 
     def time(value: float | None) -> str:
         return "never" if value is None else f"{value:.3f}"
@@ -62,6 +81,13 @@ def print_summary(metrics: dict, steps: int, wall_time: float, console: Console 
             console.print(f"  {w} s: operator's push {m['mean_operator_force']:.4g} N, contact force "
                           f"{m['mean_contact_force']:.4g} N, RMS difference {m['rms_force_tracking_error']:.4g} N, "
                           f"master {100 * m['mean_master_depth']:.3g} cm past the wall")
+
+
+def write_summary(out: Path, metrics: dict, steps: int, wall_time: float) -> None:
+    """The summary, as printed, into ``out/summary.txt``."""
+    buf = io.StringIO()
+    print_summary(metrics, steps, wall_time, Console(file=buf, width=WIDE, color_system=None, force_terminal=False))
+    write_atomically(out / "summary.txt", buf.getvalue())
 
 
 def _rate(value: float | None) -> str:
