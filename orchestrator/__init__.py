@@ -5,6 +5,7 @@ What is connected, how it is stepped, what is recorded, each in its own place:
 * :mod:`.scenario`   - the system structure read and validated from a scenario file
 * :mod:`.build`      - which FMUs the project builds, and building them when stale
 * :mod:`.cache`      - the per-user folder they are built into
+* :mod:`.bundled`    - the scenarios and studies that ship with the package
 * :mod:`.packaging`  - packaging one FMU (runs in a subprocess)
 * :mod:`.slave`      - one FMU instance behind checked, preallocated FMI calls
 * :mod:`.layout`     - the value vector: which outputs are read, where they live

@@ -24,8 +24,15 @@ from .slave import SlaveError
 from .study import load_study, run_study, variant_system
 
 
+def _scenario_path(text: str) -> Path:
+    """An argparse type: a file, or the bundled scenario or study it names (:mod:`.bundled`)."""
+    from .bundled import resolve
+    return resolve(Path(text))
+
+
 def _experiment_args(p: argparse.ArgumentParser, stop: bool = True, scheme: bool = True) -> None:
-    p.add_argument("scenario", type=Path, help="scenario JSON file, or an SSP archive (.ssp) or folder")
+    p.add_argument("scenario", type=_scenario_path,
+                   help="scenario JSON file, an SSP archive (.ssp) or folder, or a bundled scenario's name")
     if stop:
         p.add_argument("--stop", type=float, help="override the stop time (s)")
     p.add_argument("--step", type=float, help="override the nominal communication step (s)")
@@ -87,7 +94,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--quiet", action="store_true", help="no progress bar, no summary table")
     _loop_arg(run)
     cmp = sub.add_parser("compare", help="run a comparison study and write results/<study>/")
-    cmp.add_argument("study", type=Path, help="study JSON file (a base scenario and its variants)")
+    cmp.add_argument("study", type=_scenario_path,
+                     help="study JSON file (a base scenario and its variants), or a bundled study's name")
     cmp.add_argument("--stop", type=float, help="override the stop time of every variant (s)")
     cmp.add_argument("--step", type=float, help="override the nominal communication step of every variant (s)")
     _recording_args(cmp)
@@ -99,7 +107,7 @@ def _parser() -> argparse.ArgumentParser:
     cmp.add_argument("--out", type=Path, help="results folder (default results/<study name>)")
     _loop_arg(cmp)
     exp = sub.add_parser("export-ssp", help="write a scenario's system as an SSP 1.0 package")
-    exp.add_argument("scenario", type=Path, help="scenario JSON file")
+    exp.add_argument("scenario", type=_scenario_path, help="scenario JSON file, or a bundled scenario's name")
     exp.add_argument("out", type=Path, help="an .ssp archive, or a folder for any other name")
     ctr = sub.add_parser("export-container", help="pack a scenario's system into one FMU with fmucontainer")
     _experiment_args(ctr, stop=False, scheme=False)  # the container steps Jacobi-like at one step size
@@ -109,6 +117,9 @@ def _parser() -> argparse.ArgumentParser:
     tr.add_argument("--seed", type=int, default=2026, help="random seed (default 2026, the bundled trace's)")
     tr.add_argument("--duration", type=_positive(float), default=30.0, help="length (s, default 30)")
     tr.add_argument("--period", type=_positive(float), default=0.001, help="time between packets (s, default 0.001)")
+    sc = sub.add_parser("scenarios", help="list the bundled scenarios and studies, or copy them into a folder")
+    sc.add_argument("names", nargs="*", metavar="NAME", help="with --copy: the files to copy (default all)")
+    sc.add_argument("--copy", type=Path, metavar="DIR", help="copy them into DIR (existing files there are kept)")
     b = sub.add_parser("build", help="build the project's FMUs and the native loop into the per-user cache "
                                      "(only stale ones unless --force)")
     b.add_argument("models", nargs="*", choices=[[]] + list(build.MODELS), help="models to build (default all)")
@@ -139,6 +150,26 @@ def _bench(args, console: Console) -> None:
     console.print(table)
     for line in notes:
         console.print(line)
+
+
+def _scenarios(args, console: Console) -> None:
+    from rich.table import Table
+
+    from . import bundled
+
+    if args.copy is not None:
+        try:
+            written = bundled.copy(args.copy, args.names or None)
+        except KeyError as exc:
+            raise ScenarioError(args.copy, "NAME", exc.args[0]) from None
+        console.print(f"{len(written)} files copied into {escape(str(args.copy))} (files already there are kept)")
+        return
+    table = Table(title=f"bundled in {bundled.folder()} (run one by name: teleop-cosim run paper)")
+    for column in ("file", "kind", "description"):
+        table.add_column(column, overflow="fold")
+    for name, (kind, description) in bundled.catalogue().items():
+        table.add_row(name, kind, description)
+    console_for_output().print(table)
 
 
 def _build_native_loop(force: bool, console: Console) -> None:
@@ -268,6 +299,8 @@ def _command(args: argparse.Namespace, console: Console) -> int:
             console.print(f"results written to {escape(str(_compare(args, console)))}")
         elif args.command == "bench":
             _bench(args, Console())
+        elif args.command == "scenarios":
+            _scenarios(args, console)
     except ScenarioError as exc:
         console.print(f"[red]scenario error:[/red] {escape(str(exc))}", highlight=False)
         return 2

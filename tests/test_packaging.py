@@ -21,7 +21,7 @@ def test_every_subpackage_and_source_is_in_the_package_list():
     found = {".".join(p.parent.relative_to(PROJECT).parts) for p in (PROJECT / "orchestrator").rglob("__init__.py")
              if "__pycache__" not in p.parts}
     assert found <= listed, f"not in pyproject's packages: {sorted(found - listed)}"
-    assert {"teleopmodels", "teleop_fmus"} <= listed
+    assert {"teleopmodels", "teleop_fmus", "teleop_scenarios"} <= listed
     data = config["package-data"]
     assert "loops/*.c" in data["orchestrator"] and {"c/*.c", "c/*.h", "c/*.xml"} <= set(data["teleop_fmus"])
 
@@ -36,6 +36,7 @@ def test_the_wheel_holds_every_fmu_source_and_the_native_loop(tmp_path):
         assert f"teleop_fmus/{source}" in names, model
         if source.endswith(".c"):
             assert f"teleop_fmus/{source[:-2]}.xml" in names
+    assert {f"teleop_scenarios/{f.name}" for f in (PROJECT / "scenarios").glob("*.json")} <= names
     for needed in ("orchestrator/loops/native.c", "orchestrator/scenario.schema.json", "orchestrator/writers/csv_writer.py",
                    "orchestrator/analysis/metrics.py", "teleopmodels/traces/wan_30s.csv", "teleop_fmus/c/fmu_common.h"):
         assert needed in names
@@ -60,3 +61,26 @@ def test_the_command_line_says_its_version_and_writes_results_under_the_working_
                          env=env, timeout=300)
     assert run.returncode == 0, run.stderr
     assert (tmp_path / "results" / "paper_1ms" / "metrics.json").is_file()
+
+
+def test_bundled_scenarios_are_listed_copied_and_run_by_name_a_file_winning(tmp_path, monkeypatch):
+    from orchestrator import bundled
+
+    catalogue = bundled.catalogue()
+    on_disk = {f.name for f in (PROJECT / "scenarios").glob("*.json")}
+    assert set(catalogue) == on_disk and catalogue["paper.json"][0] == "scenario"
+    assert catalogue["network_montecarlo.json"][0] == "study"
+    written = bundled.copy(tmp_path / "mine", ["paper", "jitter.json"])
+    assert sorted(p.name for p in written) == ["jitter.json", "paper.json"]
+    assert (tmp_path / "mine" / "paper.json").read_bytes() == (PROJECT / "scenarios" / "paper.json").read_bytes()
+    assert bundled.copy(tmp_path / "mine", ["paper"]) == []  # an existing file is kept
+    monkeypatch.chdir(tmp_path)
+    assert bundled.resolve(Path("paper")) == bundled.folder() / "paper.json"
+    (tmp_path / "paper.json").write_text("{}")
+    assert bundled.resolve(Path("paper.json")) == Path("paper.json")  # the file of that name wins
+    assert bundled.resolve(Path("elsewhere/paper.json")) == Path("elsewhere/paper.json")  # a path is a path
+    try:
+        bundled.copy(tmp_path, ["nope"])
+        raise AssertionError("an unknown name was copied")
+    except KeyError as exc:
+        assert "nope.json" in str(exc) and "paper.json" in str(exc)
