@@ -1,5 +1,6 @@
 """Limits on the zip archives a run opens (FMUs, SSP archives), checked from the
-archive's directory before any member is read or extracted.
+archive's directory before any member is read or extracted; and an FMU's content
+digest.
 
 A small archive can expand to far more than its size. Python's ``zipfile`` never
 produces more than a member's declared size, so the declared sizes bound what a read
@@ -7,7 +8,9 @@ costs; these limits bound the declared sizes.
 """
 from __future__ import annotations
 
+import hashlib
 import zipfile
+from pathlib import Path
 
 #: Bytes an archive may expand to.
 MAX_UNPACKED = 1 << 30
@@ -35,3 +38,14 @@ def check(archive: zipfile.ZipFile) -> None:
         if m.file_size > RATIO_FREE and m.file_size > MAX_RATIO * max(m.compress_size, 1):
             raise ArchiveTooLarge(f"member {m.filename[:80]} expands {m.file_size / max(m.compress_size, 1):.0f} "
                                   f"times, to {m.file_size / 2**20:.0f} MiB (at most {MAX_RATIO} times)")
+
+
+def content_digest(fmu: Path) -> str:
+    """SHA-256 of an FMU's content except its modelDescription.xml (whose GUID and date
+    change on every pythonfmu build): equal digests mean the same model code."""
+    h = hashlib.sha256()
+    with zipfile.ZipFile(fmu) as z:
+        for name in sorted(z.namelist()):
+            if name != "modelDescription.xml":
+                h.update(name.encode() + b"\0" + z.read(name))
+    return h.hexdigest()

@@ -258,13 +258,30 @@ class CompileError(RuntimeError):
     """The C compiler failed; the message holds its output."""
 
 
+def c_compiler() -> str | None:
+    """The C compiler the project uses: ``$CC``, else ``cc`` or ``gcc`` (None: none)."""
+    return os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+
+
+def c_compiler_version() -> dict | None:
+    """The compiler and the first line of its ``--version`` (for run.json; None without one)."""
+    compiler = c_compiler()
+    if compiler is None:
+        return None
+    try:
+        out = subprocess.run([compiler, "--version"], capture_output=True, text=True, timeout=30).stdout
+    except (OSError, subprocess.SubprocessError):
+        out = ""
+    return {"command": compiler, "version": out.splitlines()[0] if out else None}
+
+
 def compile_shared(source: Path, binary: Path, includes: Sequence[Path]) -> None:
     """Compile the C file ``source`` into the shared library ``binary`` with the
     ``includes`` folders, optimized, warnings on, floating-point contraction off: a
     fused multiply-add (the default on some machines) would round differently from
     the Python twin's ``a * b + c``. The compiler is ``$CC``, else ``cc`` or ``gcc``
     (:class:`CompileError` when there is none, or it fails)."""
-    compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    compiler = c_compiler()
     if compiler is None:
         raise CompileError("no C compiler found (install gcc, or set CC)")
     cmd = [compiler, "-std=c99", "-O2", "-ffp-contract=off", "-fPIC", "-shared", "-Wall", "-Wextra",

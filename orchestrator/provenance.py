@@ -10,11 +10,11 @@ from __future__ import annotations
 import hashlib
 import platform
 import sys
-import zipfile
+from functools import lru_cache
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-from . import isolation
+from . import archives, isolation
 from .scenario import System
 
 PACKAGES = ("fmpy", "pythonfmu", "numpy", "scipy", "matplotlib", "pyarrow", "jsonschema", "rich", "tabulate", "dask",
@@ -25,15 +25,10 @@ def _sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def _model_sources_hash(fmu: Path) -> str:
-    """SHA-256 of the FMU's content except its modelDescription.xml (whose GUID and
-    date change on every pythonfmu build): equal hashes mean the same model code."""
-    h = hashlib.sha256()
-    with zipfile.ZipFile(fmu) as z:
-        for name in sorted(z.namelist()):
-            if name != "modelDescription.xml":
-                h.update(name.encode() + b"\0" + z.read(name))
-    return h.hexdigest()
+@lru_cache(maxsize=1)
+def _compiler() -> dict | None:
+    from .packaging import c_compiler_version
+    return c_compiler_version()
 
 
 def project_version() -> str:
@@ -68,7 +63,7 @@ def provenance(system: System, argv: list[str]) -> dict:
     fmus = {}
     for inst in system.instances.values():
         fmus.setdefault(str(inst.fmu), {"model": inst.md.modelName, "guid": inst.md.guid,
-                                        "sha256": _sha256(inst.fmu), "content_sha256": _model_sources_hash(inst.fmu),
+                                        "sha256": _sha256(inst.fmu), "content_sha256": archives.content_digest(inst.fmu),
                                         "code": isolation.code_digests(inst.fmu), "instances": []})["instances"].append(inst.name)
     versions = {}
     for p in PACKAGES:
@@ -81,6 +76,7 @@ def provenance(system: System, argv: list[str]) -> dict:
         "fmus": list(fmus.values()),
         "project": project_version(),
         "packages": versions,
+        "c_compiler": _compiler(),
         "python": sys.version,
         "platform": platform.platform(),
         "machine": platform.machine(),

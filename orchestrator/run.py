@@ -25,7 +25,7 @@ import numpy as np
 
 from teleopmodels.timebase import to_seconds
 
-from . import build, loops, provenance, ssp
+from . import build, loops, provenance, resolved, ssp
 from .algorithm import MasterAlgorithm, RunInterrupted, RunStats
 from .analysis import figures
 from .analysis.metrics import MetricsObserver
@@ -102,8 +102,8 @@ def _stop_on_signals(algorithm: MasterAlgorithm) -> Iterator[None]:
 
 
 #: What a run writes into its folder (and removes, from an earlier run, when it starts).
-RESULT_FILES = ("run.json", "run.log", "metrics.json", "summary.txt", "energy.csv", "fig*_*.png", "timeseries.*",
-                ".reserve")
+RESULT_FILES = ("run.json", "resolved.json", "run.log", "metrics.json", "summary.txt", "energy.csv", "fig*_*.png",
+                "timeseries.*", ".reserve")
 #: Bytes a run holds in its results folder (``.reserve``) and gives back when it ends,
 #: so that a full disk still leaves room to say how it ended (run.json, metrics.json).
 RESERVE = 1 << 16
@@ -162,10 +162,11 @@ def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool
     record = provenance.provenance(system, list(command or sys.argv))
     if origin:
         record["origin"] = origin
+    resolved_doc = resolved.document(system)
     ex, rec = system.experiment, system.recording
     writers = [FORMATS[f](out) for f in rec.formats]
     watchers: list[Observer] = [Recorder(columns(system, rec.columns), writers, ex.start, ex.stop, rec.interval,
-                                         {"run.json": json.dumps(record)})]
+                                         {"run.json": json.dumps(record), "resolved.json": json.dumps(resolved_doc)})]
     metrics = MetricsObserver(system) if system.analysis else None
     table = None
     if metrics:
@@ -181,6 +182,7 @@ def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool
     record["loop"] = algorithm.loop
     with locked(out):
         clear(out, RESULT_FILES)  # nothing of an earlier run survives beside this one
+        write_atomically(out / "resolved.json", json.dumps(resolved_doc, indent=1) + "\n")
         handler = _log_to(out / "run.log")
         LOG.info("stepping loop: %s%s", algorithm.loop, loops.fallback_note(loop, algorithm.loop))
         try:

@@ -388,6 +388,10 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
             raise ScenarioError(file, f"{where}.fmu", f"{fmu.name} is not a readable FMU: {exc}") from None
         if md.coSimulation is None:
             raise ScenarioError(file, f"{where}.fmu", f"{fmu.name} is not a co-simulation FMU")
+        if "content_sha256" in spec and archives.content_digest(fmu) != spec["content_sha256"]:
+            raise ScenarioError(file, f"{where}.content_sha256", f"{fmu.name}'s content is not the one this scenario "
+                                "was resolved with (its model code changed since): rebuild from those sources or "
+                                "remove the digest to run the FMU as it is")
         inst = Instance(name, fmu, md, {v.name: v for v in md.modelVariables})
         for pname, value in spec.get("parameters", {}).items():
             ppath = f"{where}.parameters['{pname}']"

@@ -260,3 +260,25 @@ def test_the_summary_cuts_no_number_in_a_log_or_a_narrow_terminal(tmp_path, fmus
     narrow = io.StringIO()
     print_summary(metrics, 1, 1.0, Console(file=narrow, width=60, force_terminal=True, color_system=None))
     assert "…" not in narrow.getvalue()  # folded onto more lines, never cut
+
+
+def test_the_resolved_scenario_reruns_to_the_same_bytes_and_refuses_other_code(tmp_path, fmus):
+    def run(scenario, out, *options):
+        return subprocess.run([sys.executable, "-m", "orchestrator", "run", str(scenario), "--no-figures", "--quiet",
+                               "--out", str(out), *options], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+
+    first = run(SCENARIOS / "paper_1ms.json", tmp_path / "a", "--stop", "0.4", "--step", "0.0005",
+                "--format", "csv,parquet")
+    assert first.returncode == 0, first.stderr
+    resolved = json.loads((tmp_path / "a" / "resolved.json").read_text())
+    assert resolved["experiment"]["stop"] == 0.4 and resolved["experiment"]["step"] == 0.0005  # overrides applied
+    assert resolved["instances"]["master_ctrl"]["parameters"]["lam[1]"] == 6.6 and resolved["recording"]["formats"] == [
+        "csv", "parquet"]
+    again = run(tmp_path / "a" / "resolved.json", tmp_path / "b")
+    assert again.returncode == 0, again.stderr
+    for name in ("timeseries.csv", "metrics.json", "energy.csv"):
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
+    resolved["instances"]["operator"]["content_sha256"] = "0" * 64
+    (tmp_path / "other.json").write_text(json.dumps(resolved))
+    refused = run(tmp_path / "other.json", tmp_path / "c")
+    assert refused.returncode == 2 and "$.instances.operator.content_sha256" in refused.stderr

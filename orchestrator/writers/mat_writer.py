@@ -55,7 +55,8 @@ class MatWriter:
     format = "mat"
     file_name = "timeseries.mat"
     summary = ("`time`, `ticks`, and structs `signals` (Real as double, Integer and Enumeration as int32, Boolean "
-               "as logical), `units`, `names` with a MATLAB-valid field per output, `run` (run.json); written at the "
+               "as logical), `units`, `names` with a MATLAB-valid field per output, `run` (run.json), "
+               "`resolved` (resolved.json); written at the "
                "end of the run")
 
     def __init__(self, folder: Path) -> None:
@@ -65,6 +66,7 @@ class MatWriter:
 
     def open(self, columns: Sequence[Column], metadata: Mapping[str, str]) -> None:
         self._columns, self._run = list(columns), metadata.get("run.json", "")
+        self._resolved = metadata.get("resolved.json", "")
         self._rows.open(columns, metadata)
 
     def write(self, ticks: np.ndarray, values: np.ndarray) -> None:
@@ -87,6 +89,7 @@ class MatWriter:
             "units": {f: c.unit for f, c in zip(fields, self._columns)},
             "names": {f: c.name for f, c in zip(fields, self._columns)},
             "run": self._run,
+            "resolved": self._resolved,
         }
         from scipy.io import savemat  # here, not at import: every command loads the registry
 

@@ -3,7 +3,7 @@
 Columns: ``ticks`` (int64, 1 ns ticks: the master's exact time), ``time`` (float64,
 s), then one float64 column per recorded output named ``instance.variable``, whose
 field metadata holds the FMU variable's ``unit``, ``description`` and
-``causality``; the file metadata holds ``run.json``.
+``causality``; the file metadata holds ``run.json`` and ``resolved.json``.
 
 A Parquet file is readable only once its footer is written, so while the run goes
 every flushed block is a complete Parquet file of its own in
@@ -36,8 +36,8 @@ class ParquetWriter:
     format = "parquet"
     file_name = "timeseries.parquet"
     summary = ("`ticks` (int64 ns) and `time` (s), then every output (Real as float64, Integer and Enumeration as "
-               "int32, Boolean as bool) with its unit, description and causality in the field metadata, run.json in "
-               "the file metadata")
+               "int32, Boolean as bool) with its unit, description and causality in the field metadata, run.json and "
+               "resolved.json in the file metadata")
 
     def __init__(self, folder: Path) -> None:
         self.path = folder / self.file_name
