@@ -12,12 +12,24 @@ that a package this module wrote reloads to the same system; other tools ignore 
 :func:`load` reads such a package, or any SSD whose components are FMUs, into a
 :class:`~orchestrator.scenario.System`; without the annotation the experiment comes
 from ``DefaultExperiment`` and the step must be given (``--step``).
+
+Parameter bindings are read as SSP 1.0 defines them, on components and on the system:
+inline (``ssd:ParameterValues``) or from a parameter file (``source``, an ``.ssv``
+relative to the SSD), names given a ``prefix``, renamed by a parameter mapping (inline
+or an ``.ssm`` file: ``ssm:MappingEntry``, with an optional
+``ssc:LinearTransformation`` of a Real); later bindings of one element take priority
+over earlier ones, and the system's over its components'. A name that matches no
+variable of the component is ignored, as SSP says, with a warning on stderr. What this
+reader cannot honour (another MIME type, a source inside the component or on a
+server, another transformation, a nested system) is refused, naming the element:
+a binding is never dropped in silence.
 """
 from __future__ import annotations
 
 import atexit
 import io
 import json
+import logging
 import math
 import shutil
 import tempfile
@@ -36,6 +48,7 @@ from .scenario import ScenarioError, System, from_document, parse_json
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
 SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+SSM = "http://ssp-standard.org/SSP1/SystemStructureParameterMapping"
 #: Type of the annotation that carries what SSP 1.0 cannot say.
 ANNOTATION = "org.teleop-cosim.scenario"
 #: The scenario entries the annotation carries (what SSP 1.0 cannot say).
@@ -46,7 +59,7 @@ SSD_NAME = "SystemStructure.ssd"
 #: (ecos: ``--parameterSet``) select this one.
 PARAMETER_SET = "scenario"
 
-for prefix, uri in (("ssd", SSD), ("ssc", SSC), ("ssv", SSV), ("tc", _TC)):
+for prefix, uri in (("ssd", SSD), ("ssc", SSC), ("ssv", SSV), ("ssm", SSM), ("tc", _TC)):
     ET.register_namespace(prefix, uri)
 
 
@@ -209,6 +222,114 @@ def _parameter(el: ET.Element):
     raise ValueError(f"parameter '{el.get('name')}' has no Real, Integer, Boolean, String or Enumeration value")
 
 
+LOG = logging.getLogger("orchestrator")
+#: The MIME types of a parameter set and a parameter mapping (the defaults).
+_SET_TYPE, _MAP_TYPE = "application/x-ssp-parameter-set", "application/x-ssp-parameter-mapping"
+
+
+def _source_file(path: Path, folder: Path, el: ET.Element, where: str) -> Path:
+    """The file a binding's or mapping's ``source`` names (relative to the SSD)."""
+    source = el.get("source", "")
+    if el.get("sourceBase", "SSD") != "SSD":
+        raise ScenarioError(path, where, f"sourceBase='{el.get('sourceBase')}' (a source inside the component) "
+                                         "is not supported: put the file beside the SSD")
+    if "://" in source:
+        raise ScenarioError(path, where, f"source '{source}' is not a file of the package (no parameter server)")
+    file = (folder / source).resolve()
+    if not file.is_relative_to(folder.resolve()) or not file.is_file():
+        raise ScenarioError(path, where, f"source '{source}': no such file in the package")
+    return file
+
+
+def _parsed(path: Path, file: Path, where: str) -> ET.Element:
+    try:
+        return ET.parse(file).getroot()
+    except ET.ParseError as exc:
+        raise ScenarioError(path, where, f"{file.name} is not valid XML: {exc}") from None
+
+
+def _mapping(path: Path, folder: Path, binding: ET.Element, where: str) -> dict[str, tuple[str, float, float]]:
+    """A binding's parameter mapping: source name -> (target name, factor, offset)."""
+    el = binding.find(_q(SSD, "ParameterMapping"))
+    if el is None:
+        return {}
+    where = f"{where}/ParameterMapping"
+    if el.get("type", _MAP_TYPE) != _MAP_TYPE:
+        raise ScenarioError(path, where, f"type '{el.get('type')}' is no SSP parameter mapping")
+    root = _parsed(path, _source_file(path, folder, el, where), where) if el.get("source") \
+        else el.find(_q(SSM, "ParameterMapping"))
+    if root is None:
+        raise ScenarioError(path, where, "neither a source nor an inline ssm:ParameterMapping")
+    out = {}
+    for i, entry in enumerate(root.iterfind(_q(SSM, "MappingEntry")), start=1):
+        at = f"{where}/MappingEntry[{i}]"
+        if not entry.get("source") or not entry.get("target"):
+            raise ScenarioError(path, at, "a MappingEntry needs source and target")
+        factor, offset = 1.0, 0.0
+        for transform in entry:
+            if transform.tag == _q(SSC, "LinearTransformation"):
+                try:
+                    factor, offset = float(transform.get("factor", 1.0)), float(transform.get("offset", 0.0))
+                except ValueError:
+                    raise ScenarioError(path, at, "a LinearTransformation's factor and offset are numbers") from None
+            elif transform.tag != _q(SSM, "Annotations"):
+                raise ScenarioError(path, at, f"{transform.tag.rpartition('}')[2]} is not supported (only "
+                                              "LinearTransformation)")
+        out[entry.get("source")] = (entry.get("target"), factor, offset)
+    return out
+
+
+def _bindings(path: Path, folder: Path, owner: ET.Element, where: str) -> dict:
+    """The parameters an element's bindings set, in order (later ones win): name (with
+    the binding's prefix, mapped) -> value."""
+    params: dict = {}
+    for i, binding in enumerate(owner.iterfind(f"{_q(SSD, 'ParameterBindings')}/{_q(SSD, 'ParameterBinding')}"),
+                                start=1):
+        at = f"{where}/ParameterBindings/ParameterBinding[{i}]"
+        if binding.get("type", _SET_TYPE) != _SET_TYPE:
+            raise ScenarioError(path, at, f"type '{binding.get('type')}' is no SSP parameter set")
+        if binding.get("source"):
+            pset = _parsed(path, _source_file(path, folder, binding, at), at)
+        else:
+            pset = binding.find(f"{_q(SSD, 'ParameterValues')}/{_q(SSV, 'ParameterSet')}")
+            if pset is None:
+                raise ScenarioError(path, at, "neither a source nor an inline ssv:ParameterSet")
+        if pset.tag != _q(SSV, "ParameterSet"):
+            raise ScenarioError(path, at, f"the source holds no ssv:ParameterSet but {pset.tag}")
+        mapping = _mapping(path, folder, binding, at)
+        prefix = binding.get("prefix", "")
+        for p in pset.iterfind(f"{_q(SSV, 'Parameters')}/{_q(SSV, 'Parameter')}"):
+            try:
+                value = _parameter(p)
+            except ValueError as exc:
+                raise ScenarioError(path, at, str(exc)) from None
+            name = prefix + p.get("name", "")
+            if name in mapping:
+                name, factor, offset = mapping[name]
+                if (factor, offset) != (1.0, 0.0):
+                    if not isinstance(value, float):
+                        raise ScenarioError(path, at, f"a LinearTransformation of '{p.get('name')}', which is no Real")
+                    value = factor * value + offset
+            params[name] = value
+    return params
+
+
+def _known(fmu: Path, params: dict, component: str) -> dict:
+    """``params`` without the names that are no variable of ``fmu`` (ignored, as SSP
+    says, and logged)."""
+    from fmpy import read_model_description
+
+    try:
+        names = {v.name for v in read_model_description(str(fmu), validate=False).modelVariables}
+    except Exception:  # noqa: BLE001 - the scenario's reader says what is wrong with the FMU
+        return params
+    unknown = [n for n in params if n not in names]
+    if unknown:
+        LOG.warning("SSP component %s: %d bound parameters match no variable of %s and are ignored: %s",
+                    component, len(unknown), fmu.name, ", ".join(unknown[:20]))
+    return {n: v for n, v in params.items() if n in names}
+
+
 def document(path: Path, step: float | None = None) -> tuple[Path, dict]:
     """The scenario document of an SSP archive or folder, and the SSD file it came from."""
     folder = _unpacked(path)
@@ -228,13 +349,21 @@ def document(path: Path, step: float | None = None) -> tuple[Path, dict]:
             raise ScenarioError(path, f"Elements/Component[{i}]", f"a Component needs a {missing} attribute")
         if name in doc["instances"]:
             raise ScenarioError(path, f"Component[@name='{name}']", "a second Component of this name")
-        params = {}
-        for p in comp.iterfind(f".//{_q(SSV, 'Parameter')}"):
-            try:
-                params[p.get("name")] = _parameter(p)
-            except ValueError as exc:
-                raise ScenarioError(path, f"Component[@name='{name}']", str(exc)) from None
+        if comp.get("type", "application/x-fmu-sharedlibrary") != "application/x-fmu-sharedlibrary":
+            raise ScenarioError(path, f"Component[@name='{name}']", f"type '{comp.get('type')}' (a nested system) "
+                                "is not supported: only FMU components")
+        params = _bindings(path, folder, comp, f"Component[@name='{name}']")
         doc["instances"][name] = {"fmu": str((folder / source).resolve()), "parameters": params}
+    for hierarchical, value in _bindings(path, folder, system, "System").items():  # the system's win
+        element, dot, parameter = hierarchical.partition(".")
+        if not dot or element not in doc["instances"]:
+            LOG.warning("SSP system binding %s names no component's parameter: ignored", hierarchical)
+            continue
+        doc["instances"][element]["parameters"][parameter] = value
+    for name, spec in doc["instances"].items():
+        fmu = Path(spec["fmu"])
+        if fmu.is_file():
+            spec["parameters"] = _known(fmu, spec["parameters"], name)
     for i, c in enumerate(system.iterfind(f"{_q(SSD, 'Connections')}/{_q(SSD, 'Connection')}"), start=1):
         ends = ("startElement", "startConnector", "endElement", "endConnector")
         if any(not c.get(a) for a in ends):
