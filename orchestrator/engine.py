@@ -53,8 +53,10 @@ class Engine:
         if self.scheduler:
             self.client = Client(self.scheduler, timeout="20s")
         else:
+            # the workers' own errors stay quiet: when one dies (a crash in an FMU), its peers
+            # log tracebacks of the transfers it broke, and the study reports the variant itself
             self._cluster = LocalCluster(n_workers=self.jobs, threads_per_worker=1, processes=True,
-                                         dashboard_address=":0", silence_logs=logging.ERROR)
+                                         dashboard_address=":0", silence_logs=logging.CRITICAL)
             self.client = Client(self._cluster)
         return self
 
