@@ -11,7 +11,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.markup import escape
 
-from . import build, container, coupling, loops, provenance, ssp, writers
+from . import build, cache, container, coupling, loops, provenance, ssp, writers
 from .algorithm import RunInterrupted
 from .analysis import comparison, seeds
 from .analysis.summary import console_for_output
@@ -85,6 +85,9 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("-q", "--quiet-log", dest="quiet_log", action="store_true", help="errors only on stderr")
     parser.add_argument("--log-level", choices=("debug", "info", "warning", "error"),
                         help="the level of the messages on stderr (default warning)")
+    parser.add_argument("--cache", type=Path, metavar="DIR",
+                        help="where built FMUs and the native loop go (default $TELEOP_COSIM_CACHE, else the "
+                             "user's cache folder)")
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run a scenario and write results/<scenario>/")
     _experiment_args(run)
@@ -259,6 +262,8 @@ def _log_level(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    if args.cache is not None:  # before anything builds; Dask workers started here inherit it
+        os.environ[cache.VARIABLE] = str(args.cache.expanduser().resolve())
     console = Console(stderr=True, soft_wrap=True)  # a message stays one line: grep finds a path whole
     stderr = logging.StreamHandler()
     stderr.setLevel(_log_level(args))  # details go to results/<scenario>/run.log

@@ -84,3 +84,10 @@ def test_bundled_scenarios_are_listed_copied_and_run_by_name_a_file_winning(tmp_
         raise AssertionError("an unknown name was copied")
     except KeyError as exc:
         assert "nope.json" in str(exc) and "paper.json" in str(exc)
+
+
+def test_the_cache_option_names_the_folder(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "orchestrator", "--cache", str(tmp_path / "c"), "build", "OperatorC"],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert [p.name for p in (tmp_path / "c" / "fmus").glob("*/*.fmu")] == ["OperatorC.fmu"]

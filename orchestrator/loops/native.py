@@ -26,7 +26,12 @@ from . import BLOCK, HANDOVER_SECONDS, Block, Stepping
 from .reference import step_failed
 
 SOURCE = Path(__file__).with_name("native.c")
-FOLDER = cache.root() / "native"
+#: Where the library goes (None: the cache's ``native/``, looked up at each use).
+FOLDER: Path | None = None
+
+
+def _folder() -> Path:
+    return FOLDER if FOLDER is not None else cache.root() / "native"
 #: The C loop's operation kinds (``enum`` in native.c).
 FILL, CAST_IN, SET, STEP, GET, CAST_OUT = range(6)
 #: What ``teleop_steps`` returns.
@@ -58,7 +63,7 @@ def _digest() -> str:
 
 def library_path() -> Path:
     """Where the library of the current ``native.c`` is (or will be) built."""
-    return FOLDER / f"teleop_loop_{_digest()}.so"
+    return _folder() / f"teleop_loop_{_digest()}.so"
 
 
 @lru_cache(maxsize=None)
@@ -69,8 +74,8 @@ def _library() -> ctypes.CDLL:
 
     path = library_path()
     if not path.is_file():
-        FOLDER.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=".teleop_loop_", suffix=".so", dir=FOLDER)
+        _folder().mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=".teleop_loop_", suffix=".so", dir=_folder())
         os.close(fd)
         try:
             compile_shared(SOURCE, Path(tmp), [])
