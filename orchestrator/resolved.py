@@ -3,7 +3,8 @@
 Written into every run folder as ``resolved.json``: every instance with its FMU (a
 project model by name, any other FMU by its absolute path) and the SHA-256 of the
 FMU's content (``content_sha256``, :func:`.archives.content_digest`: the model code,
-whatever build stamped its description), every start value the master set, each
+whatever build stamped its description; a project model by name wherever its file is,
+a study's task included), every start value the master set, each
 scalar connection, the experiment with every override applied (times in seconds,
 exact to the tick), the recording and the analysis. ``run resolved.json`` reproduces
 the run to the bit, and refuses an FMU whose content is not the one it ran with.
@@ -15,14 +16,23 @@ from .scenario import System
 from teleopmodels.timebase import to_seconds
 
 
+def _is_project_model(model: str, fmu, digest: str) -> bool:
+    """Whether ``fmu`` is this project's build of ``model`` (that file, or the same
+    content, as a study's task carries it)."""
+    if model not in build.MODELS:
+        return False
+    built = build.fmu_path(model)
+    return fmu == built or (built.is_file() and archives.content_digest(built) == digest)
+
+
 def document(system: System) -> dict:
     """The resolved scenario document of ``system`` (see the module doc)."""
     instances = {}
     for name, inst in system.instances.items():
+        digest = archives.content_digest(inst.fmu)
         model = inst.md.coSimulation.modelIdentifier
-        by_name = model in build.MODELS and inst.fmu == build.fmu_path(model)
-        instances[name] = {"fmu": model if by_name else str(inst.fmu.resolve()),
-                           "content_sha256": archives.content_digest(inst.fmu),
+        instances[name] = {"fmu": model if _is_project_model(model, inst.fmu, digest) else str(inst.fmu.resolve()),
+                           "content_sha256": digest,
                            "parameters": {p: value for p, (_, _, value) in inst.parameters.items()}}
     connections = []
     for c in system.connections:
@@ -37,8 +47,7 @@ def document(system: System) -> dict:
     recording = {"variables": list(rec.patterns), "formats": list(rec.formats)}
     if rec.interval is not None:
         recording["interval"] = to_seconds(rec.interval)
-    doc = {"description": f"Resolved from {system.file}: every start value set and each FMU's content digest. "
-                          + system.description,
+    doc = {"description": "Resolved (every start value set, each FMU's content digest): " + system.description,
            "instances": instances, "connections": connections, "experiment": experiment, "recording": recording}
     if system.analysis is not None:
         doc["analysis"] = system.analysis

@@ -196,7 +196,7 @@ def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool
                 figures.write_energy_figure(out, *metrics.energy_table())
                 if metrics.contact:
                     figures.write_contact_figure(out, system.analysis, metrics.contact, t, data, table.columns)
-            write_summary(out, result, stats.steps, stats.wall_time)
+            write_summary(out, result, stats.steps)
             if not quiet:
                 print_summary(result, stats.steps, stats.wall_time)
             return result, stats

@@ -13,8 +13,12 @@ from pathlib import Path
 
 import numpy as np
 import pyarrow.parquet as pq
+import pytest
 
 from orchestrator.analysis import seeds
+
+#: Every test here starts Dask clusters (or times one): the slow lane.
+pytestmark = pytest.mark.slow
 
 PROJECT = Path(__file__).resolve().parent.parent
 SCENARIOS = PROJECT / "scenarios"

@@ -134,6 +134,7 @@ del ex  # terminates the slaves: the Recorder writes its file
 """
 
 
+@pytest.mark.interop
 def test_libcosim_gives_the_same_trajectories(probed, tmp_path):
     try:
         import libcosimpy  # noqa: F401
@@ -162,6 +163,7 @@ def _ecos() -> tuple[Path, dict]:
     return exe, {**os.environ, "LD_PRELOAD": str(libpython)}
 
 
+@pytest.mark.interop
 def test_ecos_host_gives_the_same_trajectories(probed, tmp_path):
     exe, env = _ecos()
     cmd = [str(exe), "simulate", "--path", str(probed["ssp"]), "--stopTime", repr(SPAN), "--stepSize", repr(STEP),
@@ -177,6 +179,7 @@ def test_ecos_host_gives_the_same_trajectories(probed, tmp_path):
     assert diff[POSITIONS].max() < TOLERANCE, diff
 
 
+@pytest.mark.interop
 def test_fmucontainer_packs_the_system_into_one_fmu_with_the_same_result(probed, tmp_path):
     system = load_system(SCENARIOS / "paper_1ms.json", stop=SPAN, coupling="jacobi")
     fmu = container.build(system, tmp_path / "paper.fmu")

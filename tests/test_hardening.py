@@ -54,8 +54,8 @@ def test_nothing_of_an_earlier_run_survives_beside_a_new_one(tmp_path, fmus):
     (out / "timeseries.parquet.parts").mkdir()
     (out / "notes.txt").write_text("the user's own")
     assert main(["run", str(PAPER), "--out", str(out), *SHORT]) == 0
-    assert sorted(p.name for p in out.iterdir()) == [".lock", "energy.csv", "metrics.json", "notes.txt", "run.json",
-                                                     "run.log", "timeseries.csv"]
+    assert sorted(p.name for p in out.iterdir()) == [".lock", "energy.csv", "metrics.json", "notes.txt", "resolved.json",
+                                                     "run.json", "run.log", "summary.txt", "timeseries.csv"]
     assert json.loads((out / "metrics.json").read_text())["time_span"] == [0.0, 0.05]
 
 
@@ -248,6 +248,7 @@ def test_an_fmu_refuses_a_parameter_out_of_range_naming_it(fmus, caplog, model, 
     assert f"parameter {name} must be" in caplog.text
 
 
+@pytest.mark.slow
 def test_the_project_scenarios_parameters_are_all_in_range(fmus):
     """Every scenario and every variant of every study initializes every FMU, refusing nothing."""
     from orchestrator.run import load_system, simulate
@@ -369,6 +370,7 @@ def _killer_operator(fmu, out, after):
     return out
 
 
+@pytest.mark.slow
 def test_a_study_whose_worker_dies_reports_that_variant_and_finishes_the_others(tmp_path, fmus):
     _killer_operator(fmus["Operator"], tmp_path / "Killer.fmu", after=0.02)
     doc = json.loads((SCENARIOS / "paper_compare.json").read_text())

@@ -69,6 +69,7 @@ def test_the_packet_run_does_step_to_deliveries(tmp_path, fmus):
     assert np.any(np.abs(np.round(t / 0.0002) * 0.0002 - t) > 1e-9)  # off the nominal grid
 
 
+@pytest.mark.slow
 def test_every_study_variant_of_the_sweep_agrees(tmp_path, fmus):
     study = load_study(SCENARIOS / "packet_vs_continuous.json")
     for name, variant in study.variants.items():

@@ -124,6 +124,7 @@ def test_failure_names_instance_call_and_time_and_keeps_results(tmp_path, fmus):
     assert "state not finite" in (out / "run.log").read_text()  # the FMU's own message, forwarded
 
 
+@pytest.mark.slow
 def test_short_run_converges_to_the_monolithic_reference(fmus):
     # The co-simulation holds each torque over a communication step h; the reference
     # samples the same laws every 0.125 ms. The difference is the zero-order-hold

@@ -98,6 +98,7 @@ def test_the_recording_interval_keeps_the_grid_and_the_stop_time(tmp_path, fmus)
     assert _same_bits(thin, data[np.isin(t, [0.0, 0.7, 1.4, 2.05])])  # the same rows, not resampled
 
 
+@pytest.mark.slow
 def test_metrics_do_not_depend_on_the_recording_interval(tmp_path, fmus):
     for name, interval in (("every", None), ("thin", 0.01)):
         run_scenario(load_system(PAPER, record_interval=interval), tmp_path / name, figures_on=False, quiet=True)

@@ -71,6 +71,7 @@ def _columns(path, names):
     return np.loadtxt(path, delimiter=",", skiprows=1, usecols=[header.index(n) for n in names])
 
 
+@pytest.mark.slow
 def test_comparison_row_is_recomputed_from_the_time_series(tmp_path, fmus):
     out = tmp_path / "out"
     assert main(["compare", str(_short_study(tmp_path)), "--stop", "1.0", "--jobs", "2", "--out", str(out)]) == 0
@@ -100,6 +101,7 @@ def test_comparison_row_is_recomputed_from_the_time_series(tmp_path, fmus):
     assert float(rows["proposed"]["reaching_0.01"]) == first
 
 
+@pytest.mark.slow
 def test_results_do_not_depend_on_the_number_of_processes(tmp_path, fmus):
     study = _short_study(tmp_path)
     for jobs in ("1", "2"):
@@ -109,6 +111,7 @@ def test_results_do_not_depend_on_the_number_of_processes(tmp_path, fmus):
         assert one == two, f  # metrics.json too: the wall time is in run.json
 
 
+@pytest.mark.slow
 def test_pd1_with_gains_that_satisfy_its_condition_keeps_errors_bounded(fmus):
     study = load_study(SCENARIOS / "paper_compare.json")
     system = with_overrides(variant_system(study, study.variants["PD1"]), stop=4.0)
@@ -148,6 +151,7 @@ def test_a_study_can_record_less_than_its_base(tmp_path, fmus):
     assert not any(r.startswith(("master_plant.", "operator.")) for r in recorded)
 
 
+@pytest.mark.slow
 def test_a_metric_figure_plots_the_columns_against_a_setting(tmp_path, fmus):
     doc = json.loads(_short_study(tmp_path).read_text())
     doc["variants"] = {"h2": {"experiment": {"step": 0.002}}, "h1": {"experiment": {"step": 0.001}}}

@@ -37,6 +37,7 @@ def test_the_network_sweep_is_the_24_hand_written_variants(tmp_path):
         "channel_*.jitter_scale": 0.0025, "loss": "l1", "channel_*.loss_kind": 1, "channel_*.loss_rate": 0.01}
 
 
+@pytest.mark.slow
 def test_a_grid_with_seeds_counts_names_and_seeds(tmp_path):
     file = _study(tmp_path, [
         {"name": "loss", "set": ["channel_*.loss_rate"], "values": [0.0, 0.05]},
@@ -101,6 +102,7 @@ def test_a_swept_value_the_fmu_refuses_names_the_variant(tmp_path):
     assert "$.variants.1.0.instances.channel_ms" in err.value.path or "no_such_parameter" in err.value.message
 
 
+@pytest.mark.slow
 def test_the_swept_and_the_hand_written_network_sweep_give_the_same_bytes(tmp_path, fmus):
     from orchestrator.run import run_scenario
     from orchestrator.scenario import with_overrides

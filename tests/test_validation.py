@@ -57,6 +57,7 @@ def test_fmpy_validate_finds_no_problem(fmus, model):
     assert validate_fmu(str(fmus[model])) == []
 
 
+@pytest.mark.interop
 @pytest.mark.parametrize("model", sorted(build.MODELS))
 def test_fmutool_check_finds_no_problem(fmus, model):
     # fmu-manipulation-toolbox's checker, a second validator next to fmpy's

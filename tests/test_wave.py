@@ -183,6 +183,7 @@ def test_the_wave_channel_is_passive_under_a_constant_delay(tmp_path, fmus):
         assert s[f"{side}.E_obs"].min() >= -1e-9 * s[f"{side}.E_sent"].max()
 
 
+@pytest.mark.slow
 def test_the_passivity_controller_keeps_the_observer_non_negative_where_the_plain_channel_does_not(tmp_path, fmus):
     """Under the paper's varying delay the plain wave channel lets out more energy than
     has arrived (the receivers' observers go negative, from 0.7 s on at the master);

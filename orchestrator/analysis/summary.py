@@ -27,13 +27,15 @@ def console_for_output() -> Console:
 ROUNDING = 1e-9
 
 
-def print_summary(metrics: dict, steps: int, wall_time: float, console: Console | None = None) -> None:
+def print_summary(metrics: dict, steps: int, wall_time: float | None, console: Console | None = None) -> None:
     """Print the run's synchronization and torque metrics (``metrics.json``'s content)
-    with its step count and wall time (s)."""
+    with its step count and wall time (s; None: left out, for a file that two runs of
+    one scenario write alike)."""
     console = console or console_for_output()
     windows = [f"{a:g}-{b:g}" for a, b in metrics["force_windows"]]
     t0, t1 = metrics["time_span"]
-    table = Table(title=f"Synchronization over {t0:g}-{t1:g} s ({steps} steps, {wall_time:.2f} s wall)")
+    wall = "" if wall_time is None else f", {wall_time:.2f} s wall"
+    table = Table(title=f"Synchronization over {t0:g}-{t1:g} s ({steps} steps{wall})")
     table.add_column("side / joint", overflow="fold")
     table.add_column("RMS e (rad)", justify="right", overflow="fold")
     for w in windows:
@@ -83,10 +85,11 @@ def print_summary(metrics: dict, steps: int, wall_time: float, console: Console 
                           f"master {100 * m['mean_master_depth']:.3g} cm past the wall")
 
 
-def write_summary(out: Path, metrics: dict, steps: int, wall_time: float) -> None:
-    """The summary, as printed, into ``out/summary.txt``."""
+def write_summary(out: Path, metrics: dict, steps: int) -> None:
+    """The summary, as printed but for the wall time, into ``out/summary.txt`` (the same
+    bytes for the same scenario)."""
     buf = io.StringIO()
-    print_summary(metrics, steps, wall_time, Console(file=buf, width=WIDE, color_system=None, force_terminal=False))
+    print_summary(metrics, steps, None, Console(file=buf, width=WIDE, color_system=None, force_terminal=False))
     write_atomically(out / "summary.txt", buf.getvalue())
 
 
