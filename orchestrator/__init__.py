@@ -17,10 +17,16 @@ What is connected, how it is stepped, what is recorded, each in its own place:
 * :mod:`.analysis`   - metrics, figures, the comparison table, the summary
 * :mod:`.provenance` - run.json: what produced a run and how it ended
 * :mod:`.files`      - atomic file writing
-* :mod:`.run`        - one run of a scenario into its results folder
+* :mod:`.runner`     - one run of a scenario into its results folder
 * :mod:`.study`      - a comparison study: one base scenario, many variants
 * :mod:`.ssp`, :mod:`.container` - the system for other tools (SSP, fmucontainer)
 * :mod:`.cli`        - the ``teleop-cosim`` (``python -m orchestrator``) commands
 
 Time is the integer tick count of :mod:`teleopmodels.timebase`, shared with the FMUs.
+
+The Python API (:mod:`.api`, docs/python-api.md): :func:`run` and :func:`compare`, and
+the :class:`Result` of a run.
 """
+from .api import Result, compare, run
+
+__all__ = ["Result", "compare", "run"]

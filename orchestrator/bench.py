@@ -35,7 +35,7 @@ from rich.table import Table
 from teleopmodels.timebase import to_seconds
 
 from . import loops, ssp
-from .run import simulate
+from .runner import simulate
 from .scenario import System
 
 _LIBCOSIM = """
@@ -143,7 +143,7 @@ def bench_study(study, overrides: dict, workers: list[int], rounds: int = 2) -> 
     included (fresh results folders: nothing cached). The machine's speed drifts over
     minutes, so the configurations alternate within each round."""
     from .engine import Engine
-    from .run import run_scenario
+    from .runner import run_scenario
     from .scenario import with_overrides
     from .study import code_digest, pack, variant_system
     from .tasks import write_back

@@ -18,7 +18,7 @@ from .analysis.summary import console_for_output
 from .bench import BenchError, bench, loops_to_time
 from .build import BuildError
 from .files import FolderInUse, write_atomically
-from .run import load_system, results_folder, run_scenario
+from .runner import load_system, results_folder, run_scenario
 from .scenario import ScenarioError, with_overrides
 from .slave import SlaveError
 from .study import load_study, run_study, variant_system

@@ -84,7 +84,7 @@ def run_task(task: Task, fmus: Mapping[str, bytes] | None = None) -> TaskResult:
     """Run one task (a worker's entry point), with its FMUs' bytes given apart when
     ``fmus`` is (Dask resolves futures in a task's arguments, not inside it); errors
     come back as text."""
-    from .run import run_scenario, table_recorder  # here: a worker imports what it runs
+    from .runner import run_scenario, table_recorder  # here: a worker imports what it runs
 
     # a folder named by the task's content and name: the paths run.json records are the
     # same on every worker, so the same task gives the same files, Parquet metadata

@@ -10,7 +10,7 @@ import pytest
 from conftest import SCENARIOS
 from orchestrator import build
 from orchestrator.analysis.contact import ContactMeter, OperatorMeter
-from orchestrator.run import run_scenario
+from orchestrator.runner import run_scenario
 from orchestrator.scenario import from_document
 
 L1, L2, C = 0.87, 0.76, -0.8  # the floor y <= 0.8 m: normal (0, -1), c = -0.8

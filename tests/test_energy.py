@@ -11,7 +11,7 @@ import pytest
 from conftest import SCENARIOS
 from orchestrator import build
 from orchestrator.analysis.energy import Envelope, HeldWork, nominal_gravity, tip
-from orchestrator.run import run_scenario
+from orchestrator.runner import run_scenario
 from orchestrator.scenario import from_document
 from teleopmodels.arm import gravity, kinetic_energy, potential_energy, tip_position, z_from_masses
 

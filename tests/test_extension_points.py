@@ -16,7 +16,7 @@ from orchestrator import coupling, writers
 from orchestrator.cli import _parser
 from orchestrator.files import GrowingFile, write_atomically
 from orchestrator.layout import ValueLayout
-from orchestrator.run import load_system
+from orchestrator.runner import load_system
 from orchestrator.scenario import ScenarioError, with_overrides
 from teleopmodels.kinds import DelayKind, JitterKind, checked, described
 

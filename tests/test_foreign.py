@@ -23,7 +23,7 @@ from fmpy import read_model_description, simulate_fmu
 
 from conftest import SCENARIOS, Single
 from orchestrator import container, ssp
-from orchestrator.run import load_system, simulate
+from orchestrator.runner import load_system, simulate
 from orchestrator.scenario import ScenarioError, expand
 
 SPAN, STEP = 5.0, 1e-3

@@ -174,7 +174,7 @@ def test_bad_command_line_values_are_refused(tmp_path, argv):
 
 
 def test_the_readme_recording_example_names_an_output_with_brackets(tmp_path, fmus):
-    from orchestrator.run import load_system
+    from orchestrator.runner import load_system
     file = _scenario(tmp_path, lambda d: d.update({"recording": {"variables": ["master_ctrl.*", "master_plant.q[1]"]}}))
     columns = load_system(file).recording.columns
     assert "master_plant.q[1]" in columns and "master_plant.q[2]" not in columns
@@ -251,7 +251,7 @@ def test_an_fmu_refuses_a_parameter_out_of_range_naming_it(fmus, caplog, model, 
 @pytest.mark.slow
 def test_the_project_scenarios_parameters_are_all_in_range(fmus):
     """Every scenario and every variant of every study initializes every FMU, refusing nothing."""
-    from orchestrator.run import load_system, simulate
+    from orchestrator.runner import load_system, simulate
     from orchestrator.scenario import with_overrides
     from orchestrator.study import load_study, variant_system
     for name in ("paper_1ms.json", "jitter.json", "trace.json"):
@@ -266,7 +266,7 @@ def test_the_project_scenarios_parameters_are_all_in_range(fmus):
 @pytest.fixture(scope="module")
 def exported_ssp(tmp_path_factory, fmus):
     from orchestrator import ssp
-    from orchestrator.run import load_system
+    from orchestrator.runner import load_system
     folder = tmp_path_factory.mktemp("ssp") / "paper_ssp"
     ssp.export(load_system(PAPER), folder)
     return folder
@@ -312,7 +312,7 @@ def _bomb(path, entries, megabytes=32):
 
 def test_archives_that_expand_beyond_the_limits_are_refused_unread(tmp_path, fmus, exported_ssp):
     from orchestrator import archives
-    from orchestrator.run import load_system
+    from orchestrator.runner import load_system
     with zipfile.ZipFile(fmus["Operator"]) as z:
         operator = {i.filename: z.read(i) for i in z.infolist()}
     fmu = _bomb(tmp_path / "Bomb.fmu", operator)

@@ -17,7 +17,7 @@ from conftest import PROJECT
 from orchestrator import build, isolation
 from orchestrator.packaging import CONTENT_NAME, NAME_DIGITS, _rewrite_imports
 from orchestrator.provenance import provenance
-from orchestrator.run import load_system
+from orchestrator.runner import load_system
 
 
 def _rezip(fmu: Path, out: Path, change) -> Path:
@@ -174,7 +174,7 @@ def test_a_shared_package_outlives_the_folder_it_was_imported_from(tmp_path, fmu
     unzipped folder is gone when the second starts. The second run's channels replay
     a trace bundled in their own folder, and their modules were all imported with the
     package."""
-    script = ("from orchestrator.run import load_system, simulate\n"
+    script = ("from orchestrator.runner import load_system, simulate\n"
               "simulate(load_system('scenarios/paper_1ms.json', stop=0.01))\n"
               "stats, table = simulate(load_system('scenarios/trace.json', stop=0.01))\n"
               "print(len(table.ticks()))\n")

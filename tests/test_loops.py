@@ -15,7 +15,7 @@ from orchestrator.algorithm import MasterAlgorithm, RunInterrupted
 from orchestrator.build import BuildError
 from orchestrator.loops import native
 from orchestrator.observers.recorder import Recorder
-from orchestrator.run import columns, load_system, run_scenario
+from orchestrator.runner import columns, load_system, run_scenario
 from orchestrator.writers import parquet_writer
 from orchestrator.writers.memory import Table
 from orchestrator.scenario import with_overrides

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from conftest import SCENARIOS, Single
-from orchestrator.run import load_system, simulate
+from orchestrator.runner import load_system, simulate
 from teleopmodels.delay import DelayModel
 from teleopmodels.kinds import JitterKind, LossKind
 from teleopmodels.network import TRACES, DelayEstimator, Jitter, Loss, PacketLink, synthetic_trace

@@ -12,7 +12,7 @@ import pytest
 import reference
 from conftest import PROJECT, SCENARIOS
 from orchestrator.coupling import stages as coupling_order
-from orchestrator.run import load_system, run_scenario, simulate
+from orchestrator.runner import load_system, run_scenario, simulate
 from orchestrator.scenario import ScenarioError
 
 PAPER = json.loads((SCENARIOS / "paper_1ms.json").read_text())

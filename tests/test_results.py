@@ -16,7 +16,7 @@ import pytest
 from scipy.io import loadmat
 
 from conftest import PROJECT, SCENARIOS
-from orchestrator.run import load_system, run_scenario, simulate
+from orchestrator.runner import load_system, run_scenario, simulate
 from orchestrator.writers.mat_writer import matlab_name
 
 PAPER = SCENARIOS / "paper_1ms.json"

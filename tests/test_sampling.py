@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from conftest import SCENARIOS, Single
-from orchestrator.run import load_system, simulate
+from orchestrator.runner import load_system, simulate
 
 OUTPUTS = ("tau[1]", "tau[2]", "e[1]", "e[2]", "s[1]", "s[2]", "W_norm", "omega_hat")
 MS = 1_000_000  # ticks

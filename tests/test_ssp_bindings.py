@@ -46,7 +46,7 @@ def tool_package(tmp_path_factory, fmus):
     eta set again by a system-level binding with the prefix 'slave_ctrl.'; a name no
     variable has, which is ignored (with a warning)."""
     from orchestrator import ssp
-    from orchestrator.run import load_system
+    from orchestrator.runner import load_system
 
     folder = tmp_path_factory.mktemp("tool") / "pkg"
     ssp.export(load_system(SCENARIOS / "paper_1ms.json"), folder)

@@ -11,7 +11,7 @@ import pytest
 
 from conftest import SCENARIOS
 from orchestrator.cli import main
-from orchestrator.run import simulate
+from orchestrator.runner import simulate
 from orchestrator.scenario import with_overrides
 from orchestrator.scenario import ScenarioError
 from orchestrator.study import load_study, variant_system

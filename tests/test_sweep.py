@@ -104,7 +104,7 @@ def test_a_swept_value_the_fmu_refuses_names_the_variant(tmp_path):
 
 @pytest.mark.slow
 def test_the_swept_and_the_hand_written_network_sweep_give_the_same_bytes(tmp_path, fmus):
-    from orchestrator.run import run_scenario
+    from orchestrator.runner import run_scenario
     from orchestrator.scenario import with_overrides
     from orchestrator.study import variant_system
     written = json.loads((PROJECT / "tests" / "data" / "network_sweep_variants.json").read_text())

@@ -10,7 +10,7 @@ import pytest
 from scipy.integrate import quad
 
 from conftest import SCENARIOS, Single
-from orchestrator.run import run_scenario
+from orchestrator.runner import run_scenario
 from orchestrator.scenario import from_document
 from orchestrator import build
 from teleopmodels.wave import EnergyLimiter, delay_gain, master_port, slave_port, wave_power

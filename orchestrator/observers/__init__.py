@@ -27,7 +27,7 @@ Ticks are 1 ns integers (:mod:`teleopmodels.timebase`). The observers here: the
 :class:`~.recorder.Recorder` (the time series, to result writers), the
 :class:`~.progress.Progress` reporter, and the metrics accumulator
 (:class:`orchestrator.analysis.metrics.MetricsObserver`). A new observer is one new
-module, handed to :func:`orchestrator.run.simulate` or ``run_scenario``.
+module, handed to :func:`orchestrator.runner.simulate` or ``run_scenario``.
 """
 from __future__ import annotations
 

@@ -1,0 +1,132 @@
+"""The Python front door: run a scenario or a study from a script or a notebook.
+
+    import orchestrator
+    result = orchestrator.run("paper", stop=2.0, parameters={"operator.amp[1]": 20.0})
+    df = result.to_pandas()             # time index (s), one column per recorded output
+    result.metrics["sides"]["master"]   # metrics.json's content (None without analysis)
+
+    table = orchestrator.compare("network_sweep", jobs=2, stop=3.0)   # a DataFrame
+
+A scenario is a file, a bundled scenario's name (:mod:`.bundled`) or a scenario
+document (a dict; FMU paths relative to the working folder). ``run`` with ``out=None``
+writes nothing to disk; with a folder it writes every result file there, as the
+``run`` command does, and returns the same in memory.
+"""
+from __future__ import annotations
+
+import copy
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from . import build, provenance
+from .analysis.metrics import MetricsObserver
+from .bundled import resolve
+from .runner import _missing_as_null, columns, load_system, run_scenario, simulate, table_recorder
+from .scenario import System, from_document, read_json, with_overrides
+
+
+@dataclass(frozen=True)
+class Result:
+    """One run: the recorded time series (``time`` in s, ``columns`` as
+    ``instance.variable``, ``values`` one row per recorded point), their ``units``, the
+    ``metrics`` (None without an analysis section), the ``provenance`` (run.json's
+    content) and the results folder (None: nothing was written)."""
+
+    time: np.ndarray
+    columns: list[str]
+    values: np.ndarray
+    units: dict[str, str]
+    metrics: dict | None
+    provenance: dict
+    out: Path | None
+
+    def to_pandas(self):
+        """The time series as a pandas DataFrame: index ``time`` (s), a column per
+        output; ``attrs["units"]`` maps each column to its unit."""
+        import pandas as pd
+
+        df = pd.DataFrame(self.values, columns=self.columns, index=pd.Index(self.time, name="time"))
+        df.attrs["units"] = dict(self.units)
+        return df
+
+
+def _system(scenario: str | Path | Mapping, stop: float | None, step: float | None,
+            parameters: Mapping[str, Any] | None, record: Sequence[str] | None) -> System:
+    if isinstance(scenario, Mapping):
+        file, doc = Path.cwd() / "scenario.json", copy.deepcopy(dict(scenario))
+    else:
+        file = resolve(Path(scenario))
+        if not (parameters or record):
+            return load_system(file, stop, step)
+        if file.suffix != ".json":
+            raise ValueError(f"{file}: parameters and record apply to a JSON scenario, not an SSP package")
+        doc = read_json(file)
+    for target, value in (parameters or {}).items():
+        instance, dot, variable = target.partition(".")
+        if not dot or instance not in doc.get("instances", {}):
+            raise ValueError(f"parameters: '{target}' names no instance.variable of the scenario")
+        doc["instances"][instance].setdefault("parameters", {})[variable] = value
+    if record is not None:
+        doc.setdefault("recording", {})["variables"] = list(record)
+    return with_overrides(from_document(file, doc, build.resolve_model), stop=stop, step=step)
+
+
+def run(scenario: str | Path | Mapping, *, stop: float | None = None, step: float | None = None,
+        parameters: Mapping[str, Any] | None = None, record: Sequence[str] | None = None,
+        out: str | Path | None = None, loop: str = "auto") -> Result:
+    """Run ``scenario`` (a file, a bundled name or a document) with the stop time and
+    nominal step (s) replaced where given, start values ``parameters``
+    (``{"instance.variable": value}``, over the scenario's), the recorded outputs
+    ``record`` (glob patterns, replacing the scenario's), stepped by ``loop``; write the
+    result files into ``out`` when given (nothing is written otherwise). Bad input
+    raises :class:`~orchestrator.scenario.ScenarioError` naming the file and the JSON
+    path; a failed FMU call raises after the results so far are written."""
+    system = _system(scenario, stop, step, parameters, record)
+    names = system.recording.columns
+    recorder, table = table_recorder(system, names)
+    if out is not None:
+        metrics, _ = run_scenario(system, Path(out), quiet=True, observers=[recorder], loop=loop, command=["api.run"])
+        metrics = _missing_as_null(metrics) if metrics is not None else None
+        record_ = json.loads((Path(out) / "run.json").read_text())
+    else:
+        observer = MetricsObserver(system) if system.analysis else None
+        simulate(system, observers=[recorder, *([observer] if observer else [])], loop=loop)
+        metrics = _missing_as_null(observer.result()) if observer else None
+        record_ = provenance.provenance(system, ["api.run"])
+    t, data = table.table()
+    units = {c.name: c.unit for c in columns(system, names)}
+    return Result(t, list(names), data, units, metrics, record_, Path(out) if out is not None else None)
+
+
+def compare(study: str | Path, *, jobs: int = 1, scheduler: str | None = None, stop: float | None = None,
+            step: float | None = None, out: str | Path | None = None, loop: str = "auto"):
+    """Run a study (a file or a bundled name) as the ``compare`` command does, into
+    ``out`` (default ``results/<study>/`` under the working folder), on ``jobs`` local
+    Dask workers (1: here) or the cluster at ``scheduler``; returns the comparison as a
+    pandas DataFrame, one row per variant that ran (``variant``, ``label``, its swept
+    values, the comparison columns, and ``folder``, where its results are)."""
+    import pandas as pd
+
+    from .analysis import comparison, seeds
+    from .runner import results_folder
+    from .study import load_study, run_study
+
+    study_ = load_study(resolve(Path(study)))
+    folder = Path(out) if out is not None else results_folder(study_.file)
+    results = run_study(study_, folder, jobs, {"stop": stop, "step": step}, loop=loop, scheduler=scheduler)
+    labels = {name: v.label for name, v in study_.variants.items()}
+    design = seeds.Design({n: v.levels for n, v in study_.variants.items()},
+                          {n: v.seeds for n, v in study_.variants.items()}, study_.references)
+    comparison.write_comparison(folder, study_.description or study_.file.stem, labels, study_.figures, results,
+                                study_.metric_figures, {n: v.swept for n, v in study_.variants.items()}, design,
+                                study_.convergence)
+    failed = {name: r.error for name, r in results.items() if r.error}
+    df = pd.read_parquet(folder / "comparison.parquet") if (folder / "comparison.parquet").is_file() else pd.DataFrame()
+    if len(df):
+        df["folder"] = [str(folder / name) for name in df["variant"]]
+    df.attrs["failed"] = failed
+    return df

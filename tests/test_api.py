@@ -1,0 +1,49 @@
+"""The Python API: a run's table equals its CSV to the bit, nothing is written without
+``out``, parameters and recording are the scenario's with the changes, a study comes
+back as a DataFrame."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import orchestrator
+from conftest import SCENARIOS
+
+
+def test_a_runs_table_is_its_csv_to_the_bit_and_nothing_is_written_without_out(tmp_path, fmus, monkeypatch):
+    written = orchestrator.run(SCENARIOS / "paper_1ms.json", stop=0.3, out=tmp_path / "out")
+    header = (tmp_path / "out" / "timeseries.csv").read_text().splitlines()[0].split(",")
+    csv = np.loadtxt(tmp_path / "out" / "timeseries.csv", delimiter=",", skiprows=1)  # Python's exact float parsing
+    df = written.to_pandas()
+    assert ["time", *df.columns] == header
+    assert np.array_equal(df.index.to_numpy(), csv[:, 0]) and np.array_equal(df.to_numpy(), csv[:, 1:])  # to the bit
+    assert written.metrics == json.loads((tmp_path / "out" / "metrics.json").read_text())
+    assert df.attrs["units"]["master_plant.q[1]"] == "rad" and written.provenance["status"] == "complete"
+    (tmp_path / "empty").mkdir()
+    monkeypatch.chdir(tmp_path / "empty")
+    in_memory = orchestrator.run("paper_1ms", stop=0.3)  # a bundled scenario, by name
+    assert list((tmp_path / "empty").iterdir()) == [] and in_memory.out is None
+    assert np.array_equal(in_memory.values, written.values) and in_memory.metrics == written.metrics
+
+
+def test_parameters_and_record_change_the_scenario_and_bad_names_are_refused(fmus):
+    base = orchestrator.run(SCENARIOS / "paper_1ms.json", stop=0.2, record=["master_ctrl.tau*"])
+    assert base.columns == ["master_ctrl.tau[1]", "master_ctrl.tau[2]"]
+    stiffer = orchestrator.run(SCENARIOS / "paper_1ms.json", stop=0.2, record=["master_ctrl.tau*"],
+                               parameters={"master_ctrl.K1[1]": 20.0})
+    assert stiffer.values.shape == base.values.shape and not np.array_equal(stiffer.values[:, 0], base.values[:, 0])
+    with pytest.raises(ValueError, match="names no instance.variable"):
+        orchestrator.run(SCENARIOS / "paper_1ms.json", parameters={"nobody.x": 1.0})
+
+
+def test_a_study_comes_back_as_a_dataframe_with_its_swept_values(tmp_path, fmus):
+    study = tmp_path / "loss.json"
+    study.write_text(json.dumps({"base": str(SCENARIOS / "jitter.json"), "experiment": {"stop": 0.1},
+                                 "sweep": [{"name": "loss", "set": ["channel_*.loss_rate"], "values": [0.0, 0.2],
+                                            "names": ["l0", "l20"]}]}))
+    df = orchestrator.compare(study, out=tmp_path / "out")
+    assert list(df["variant"]) == ["l0", "l20"] and list(df["loss"]) == ["l0", "l20"]
+    assert "rms_tau" in df and all((tmp_path / "out" / v / "metrics.json").is_file() for v in df["variant"])
+    assert df["folder"].tolist() == [str(tmp_path / "out" / v) for v in ("l0", "l20")] and df.attrs["failed"] == {}
