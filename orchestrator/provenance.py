@@ -72,7 +72,8 @@ def provenance(system: System, argv: list[str]) -> dict:
         except PackageNotFoundError:
             versions[p] = None
     return {
-        "scenario": {"file": str(system.file), "sha256": _sha256(system.file)},
+        "scenario": {"file": str(system.file),  # a document from the Python API has no file
+                     "sha256": _sha256(system.file) if system.file.is_file() else None},
         "fmus": list(fmus.values()),
         "project": project_version(),
         "packages": versions,

@@ -47,3 +47,59 @@ def test_a_study_comes_back_as_a_dataframe_with_its_swept_values(tmp_path, fmus)
     assert list(df["variant"]) == ["l0", "l20"] and list(df["loss"]) == ["l0", "l20"]
     assert "rms_tau" in df and all((tmp_path / "out" / v / "metrics.json").is_file() for v in df["variant"])
     assert df["folder"].tolist() == [str(tmp_path / "out" / v) for v in ("l0", "l20")] and df.attrs["failed"] == {}
+
+
+@pytest.mark.parametrize("loop", ["python", "native"])
+def test_stepping_from_python_gives_the_runs_bytes(fmus, loop):
+    ref = orchestrator.run(SCENARIOS / "paper_1ms.json", stop=0.3, loop=loop)
+    with orchestrator.Simulation(SCENARIOS / "paper_1ms.json", stop=0.3, loop=loop) as sim:
+        sim.initialize()
+        sim.simulate_until(0.1)
+        sim.step()
+        assert sim.time == pytest.approx(0.101, abs=1e-12)
+        sim.simulate_until(0.25)
+        sim.simulate_until(0.3)
+        assert sim.get("master_plant.q[1]") == ref.values[-1, ref.columns.index("master_plant.q[1]")]
+        got = sim.result()
+    assert np.array_equal(got.time, ref.time) and np.array_equal(got.values, ref.values)
+    assert got.metrics == ref.metrics
+
+
+def test_a_value_set_between_steps_changes_what_follows_and_a_connected_input_is_refused(fmus):
+    doc = json.loads((SCENARIOS / "paper_1ms.json").read_text())
+    doc["connections"] = [c for c in doc["connections"] if not c[1].startswith("master_plant.F")]
+    free = orchestrator.run(doc, stop=0.2)
+    with orchestrator.Simulation(doc, stop=0.2) as sim:
+        sim.initialize()
+        sim.simulate_until(0.1)
+        with pytest.raises(ValueError, match="connected input"):
+            sim.set("master_plant.tau[1]", 1.0)
+        with pytest.raises(ValueError, match="fixed parameter"):
+            sim.set("master_plant.l1", 2.0)
+        sim.set("master_plant.F[2]", 40.0)  # an unconnected input: a push from 0.1 s on
+        assert sim.get("master_plant.F[2]") == 40.0
+        sim.simulate_until(0.2)
+        pushed = sim.result()
+    k = int(np.searchsorted(free.time, 0.1))
+    assert np.array_equal(pushed.values[:k + 1], free.values[:k + 1])  # the same up to the push
+    q2 = free.columns.index("master_plant.q[2]")
+    assert not np.array_equal(pushed.values[k + 2:, q2], free.values[k + 2:, q2])  # and not after it
+
+
+def test_save_and_restore_replay_to_the_same_bits(fmus):
+    ref = orchestrator.run(SCENARIOS / "paper_1ms.json", stop=0.3)
+    with orchestrator.Simulation(SCENARIOS / "paper_1ms.json", stop=0.3) as sim:
+        sim.initialize()
+        sim.simulate_until(0.1)
+        saved = sim.save_state()
+        sim.simulate_until(0.2)
+        first = sim.get("slave_plant.q[2]"), sim.get("master_ctrl.omega_hat")
+        sim.restore_state(saved)
+        assert sim.time == pytest.approx(0.1, abs=1e-12)
+        sim.simulate_until(0.2)
+        assert (sim.get("slave_plant.q[2]"), sim.get("master_ctrl.omega_hat")) == first
+        sim.restore_state(saved)  # a saved state serves more than once
+        sim.simulate_until(0.3)
+        replayed = sim.result()
+    assert np.array_equal(replayed.time, ref.time) and np.array_equal(replayed.values, ref.values)
+    assert replayed.metrics == ref.metrics

@@ -182,6 +182,10 @@ class MetricsObserver:
             self._push.add(t, f_h, xm)
         self._t1, self._last = float(t[-1]), rows[-1].copy()
 
+    def drain(self) -> None:
+        """Process every row held now (a step-wise run reading its metrics)."""
+        self._block.drain()
+
     def on_end(self, error: BaseException | None) -> None:
         self._block.drain()
 

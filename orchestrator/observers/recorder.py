@@ -65,6 +65,10 @@ class Recorder:
             w.flush()
         self._flushed = time.monotonic()
 
+    def drain(self) -> None:
+        """Hand every row held to the writers now (a step-wise run reading its table)."""
+        self._block.drain()
+
     def on_end(self, error: BaseException | None) -> None:
         try:
             self._block.drain()
