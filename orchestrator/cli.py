@@ -6,6 +6,7 @@ import argparse
 import logging
 import os
 import signal
+import sys
 from pathlib import Path
 
 from rich.console import Console
@@ -260,7 +261,20 @@ def _log_level(args: argparse.Namespace) -> int:
     return {0: logging.WARNING, 1: logging.INFO}.get(args.verbose, logging.DEBUG)
 
 
+def unsupported_platform(os_name: str = os.name) -> str | None:
+    """Why this platform cannot run the project (None: it can). The FMUs are built for
+    the host with POSIX tools (a ``cc``, shared objects), so Windows is refused."""
+    if os_name == "nt":
+        return ("teleop-cosim runs on Linux and other POSIX systems: its FMUs and native loop are built for the "
+                "host with a POSIX C toolchain, and Windows is not supported")
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
+    why = unsupported_platform()
+    if why:
+        print(f"error: {why}", file=sys.stderr)
+        return 2
     args = _parser().parse_args(argv)
     if args.cache is not None:  # before anything builds; Dask workers started here inherit it
         os.environ[cache.VARIABLE] = str(args.cache.expanduser().resolve())

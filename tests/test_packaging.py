@@ -91,3 +91,10 @@ def test_the_cache_option_names_the_folder(tmp_path):
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert [p.name for p in (tmp_path / "c" / "fmus").glob("*/*.fmu")] == ["OperatorC.fmu"]
+
+
+def test_windows_is_refused_with_one_clear_line():
+    from orchestrator.cli import unsupported_platform
+
+    assert unsupported_platform("posix") is None
+    assert "Windows is not supported" in unsupported_platform("nt")

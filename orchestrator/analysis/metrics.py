@@ -11,7 +11,7 @@ A controller that has no adaptive estimates (no such output, or one declared
 values and slopes: a missing value, not a zero.
 
 *Quiet windows* are the stretches without operator force where absolute motion is
-measured (a limit cycle that the synchronization error does not show): from
+measured (an oscillation that the synchronization error does not show): from
 :data:`QUIET_AFTER` s after the start or the end of a force window to the start of the
 next one or the stop time, when that leaves more than a second; or the scenario's
 ``analysis.quiet_windows``. The *late slope* of ``omega_hat`` and ``W_norm`` is their
