@@ -111,19 +111,13 @@ def compare(study: str | Path, *, jobs: int = 1, scheduler: str | None = None, s
     values, the comparison columns, and ``folder``, where its results are)."""
     import pandas as pd
 
-    from .analysis import comparison, seeds
     from .runner import results_folder
-    from .study import load_study, run_study
+    from .study import load_study, run_study, write_tables
 
     study_ = load_study(resolve(Path(study)))
     folder = Path(out) if out is not None else results_folder(study_.file)
     results = run_study(study_, folder, jobs, {"stop": stop, "step": step}, loop=loop, scheduler=scheduler)
-    labels = {name: v.label for name, v in study_.variants.items()}
-    design = seeds.Design({n: v.levels for n, v in study_.variants.items()},
-                          {n: v.seeds for n, v in study_.variants.items()}, study_.references)
-    comparison.write_comparison(folder, study_.description or study_.file.stem, labels, study_.figures, results,
-                                study_.metric_figures, {n: v.swept for n, v in study_.variants.items()}, design,
-                                study_.convergence)
+    write_tables(study_, folder, results)
     failed = {name: r.error for name, r in results.items() if r.error}
     df = pd.read_parquet(folder / "comparison.parquet") if (folder / "comparison.parquet").is_file() else pd.DataFrame()
     if len(df):

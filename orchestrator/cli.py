@@ -14,7 +14,7 @@ from rich.markup import escape
 
 from . import build, cache, container, coupling, loops, provenance, ssp, writers
 from .algorithm import RunInterrupted
-from .analysis import comparison, seeds
+from .analysis import comparison
 from .analysis.summary import console_for_output
 from .bench import BenchError, bench, loops_to_time
 from .build import BuildError
@@ -22,7 +22,7 @@ from .files import FolderInUse, write_atomically
 from .runner import load_system, results_folder, run_scenario
 from .scenario import ScenarioError, with_overrides
 from .slave import SlaveError
-from .study import load_study, run_study, variant_system
+from .study import load_study, run_study, variant_system, write_tables
 
 
 def _scenario_path(text: str) -> Path:
@@ -212,7 +212,6 @@ def _compare(args, console: Console) -> Path:
     first = next(iter(study.variants.values()))
     with_overrides(variant_system(study, first), **overrides)  # a bad option fails here, not in every worker
     out = _out_folder(args.out, args.study)
-    labels = {name: v.label for name, v in study.variants.items()}
     with Progress(TextColumn("{task.description}"), BarColumn(), TaskProgressColumn(), TimeElapsedColumn(),
                   TimeRemainingColumn(), console=console, disable=not console.is_terminal) as bar:
         task = bar.add_task("", total=len(study.variants))
@@ -223,12 +222,7 @@ def _compare(args, console: Console) -> Path:
                                                            f"of {p.total}{where}")
         results = run_study(study, out, max(1, args.jobs), overrides, report=report, loop=args.loop,
                             scheduler=args.scheduler)
-    title = study.description or study.file.stem
-    design = seeds.Design({name: v.levels for name, v in study.variants.items()},
-                          {name: v.seeds for name, v in study.variants.items()}, study.references)
-    rows, skipped = comparison.write_comparison(out, title, labels, study.figures, results, study.metric_figures,
-                                                {name: v.swept for name, v in study.variants.items()}, design,
-                                                study.convergence)
+    rows, skipped = write_tables(study, out, results)
     if 0 < len(rows) <= TERMINAL_ROWS:
         console_for_output().print(comparison.terminal_table(rows, study.file.name))
     elif rows:

@@ -16,22 +16,27 @@ from .scenario import System
 from teleopmodels.timebase import to_seconds
 
 
-def _is_project_model(model: str, fmu, digest: str) -> bool:
+def _is_project_model(model: str, fmu, digest: str, built_digests: dict[str, str | None]) -> bool:
     """Whether ``fmu`` is this project's build of ``model`` (that file, or the same
-    content, as a study's task carries it)."""
+    content, as a study's task carries it); ``built_digests`` keeps each build's digest
+    (the two instances of a model read it once)."""
     if model not in build.MODELS:
         return False
     built = build.fmu_path(model)
-    return fmu == built or (built.is_file() and archives.content_digest(built) == digest)
+    if fmu == built:
+        return True
+    if model not in built_digests:
+        built_digests[model] = archives.content_digest(built) if built.is_file() else None
+    return built_digests[model] == digest
 
 
 def document(system: System) -> dict:
     """The resolved scenario document of ``system`` (see the module doc)."""
-    instances = {}
+    instances, built_digests = {}, {}
     for name, inst in system.instances.items():
         digest = archives.content_digest(inst.fmu)
         model = inst.md.coSimulation.modelIdentifier
-        instances[name] = {"fmu": model if _is_project_model(model, inst.fmu, digest) else str(inst.fmu.resolve()),
+        instances[name] = {"fmu": model if _is_project_model(model, inst.fmu, digest, built_digests) else str(inst.fmu.resolve()),
                            "content_sha256": digest,
                            "parameters": {p: value for p, (_, _, value) in inst.parameters.items()}}
     connections = []

@@ -368,3 +368,18 @@ def run_study(study: Study, out: Path, jobs: int, overrides: Mapping[str, Any] |
     if report:
         report(engine.Progress(done, 0, failed, total))
     return {name: results[name] for name in study.variants}
+
+
+def write_tables(study: Study, out: Path, results: Mapping[str, VariantResult]) -> tuple[list, list[str]]:
+    """The study's tables, statistics, convergence and figures over ``results``, into
+    ``out`` (:func:`.analysis.comparison.write_comparison`); returns the table's rows and
+    the figures left out."""
+    from .analysis import comparison, seeds
+
+    variants = study.variants
+    design = seeds.Design({n: v.levels for n, v in variants.items()}, {n: v.seeds for n, v in variants.items()},
+                          study.references)
+    return comparison.write_comparison(out, study.description or study.file.stem,
+                                       {n: v.label for n, v in variants.items()}, study.figures, dict(results),
+                                       study.metric_figures, {n: v.swept for n, v in variants.items()}, design,
+                                       study.convergence)
