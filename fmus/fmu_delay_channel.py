@@ -3,7 +3,7 @@ from math import inf
 
 from teleopmodels.delay import DelayModel, SampleHistory
 from teleopmodels.fmi import FmuFace
-from teleopmodels.kinds import ChannelMode, DelayKind, JitterKind, LossKind, checked, described
+from teleopmodels.kinds import ChannelMode, DelayKind, JitterKind, LossKind, checked
 from teleopmodels.network import DelayEstimator, Jitter, Loss, PacketLink, bundled_traces, load_trace
 from teleopmodels.timebase import nearest_tick, to_seconds
 
@@ -14,12 +14,12 @@ _DEFAULT = DelayModel()
 class DelayChannel(FmuFace):
     """Delays a 6-vector (q, q', q'' of a 2-DOF arm).
 
-    ``mode = 0`` (continuous, the paper's): ``y(t) = u(t - d(t))``. The input is
+    ``mode = continuous`` (the paper's): ``y(t) = u(t - d(t))``. The input is
     sampled at every communication point and the output interpolated linearly between
     samples; before ``t - d(t)`` reaches the first sample the output is ``y0``;
     ``delay``, ``delay_rate``, ``delay_accel`` are the model's d, d', d''.
 
-    ``mode = 1`` (packets, :mod:`teleopmodels.network`): the input is sent every
+    ``mode = packet`` (:mod:`teleopmodels.network`): the input is sent every
     ``send_period``; each packet gets its delay (profile or trace, plus jitter) or is
     lost; the output is the newest packet delivered, held; ``delay`` is its age and
     ``delay_rate``, ``delay_accel`` are estimates from the packets' timestamps. The
@@ -34,8 +34,8 @@ class DelayChannel(FmuFace):
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
         m = _DEFAULT
-        self.parameter("mode", int(ChannelMode.CONTINUOUS), None, described(ChannelMode))
-        self.parameter("delay_kind", int(DelayKind.SUM_OF_SINES), None, described(DelayKind))
+        self.option("mode", ChannelMode.CONTINUOUS)
+        self.option("delay_kind", DelayKind.SUM_OF_SINES)
         self.parameter("d0", m.d0, "s", "constant part of the delay")
         for i in (1, 2, 3):
             self.parameter(f"a[{i}]", m.a[i - 1], "s", f"amplitude of sine {i}")
@@ -45,11 +45,11 @@ class DelayChannel(FmuFace):
             self.parameter(f"y0[{i}]", 0.0, None, f"output {i} before the first sample or packet arrives")
         self.parameter("send_period", 0.001, "s", "packet mode: time between two packets")
         self.parameter("seed", 1, None, "packet mode: seed of the jitter and loss random stream")
-        self.parameter("jitter_kind", int(JitterKind.NONE), None, described(JitterKind))
+        self.option("jitter_kind", JitterKind.NONE, "packet mode: the random extra delay of a packet")
         self.parameter("jitter_mean", 0.0, "s", "mean of the normal jitter")
         self.parameter("jitter_scale", 0.0, "s", "uniform width, normal std, gamma or Pareto scale")
         self.parameter("jitter_shape", 1.0, None, "gamma or Pareto shape")
-        self.parameter("loss_kind", int(LossKind.NONE), None, described(LossKind))
+        self.option("loss_kind", LossKind.NONE, "packet mode: packet loss")
         self.parameter("loss_rate", 0.0, None, "Bernoulli loss probability")
         self.parameter("ge_p", 0.0, None, "Gilbert-Elliott: probability good -> bad, per packet")
         self.parameter("ge_r", 1.0, None, "Gilbert-Elliott: probability bad -> good, per packet")
@@ -85,7 +85,7 @@ class DelayChannel(FmuFace):
             self._start_packets(kind)
             return
         if kind == DelayKind.TRACE:
-            raise ValueError("delay_kind 2 (trace) needs mode 1 (packet)")
+            raise ValueError("delay_kind trace needs mode packet")
         self._horizon = self._model.upper_bound()
         self._history = SampleHistory()
         self._trim_at = 4096

@@ -3,7 +3,7 @@ from math import isfinite
 
 from teleopmodels.arm import ArmParams, rk4_step
 from teleopmodels.fmi import FmuFace, attribute_name
-from teleopmodels.kinds import ArmAcceleration, checked, described
+from teleopmodels.kinds import ArmAcceleration, Uncertainty, checked
 
 _DEFAULT = ArmParams()
 
@@ -26,9 +26,7 @@ class TwoLinkArm(FmuFace):
             self.parameter(f"fv[{i}]", p.fv[i - 1], "N.m.s/rad", f"viscous friction, joint {i}")
         for i in (1, 2):
             self.parameter(f"fc[{i}]", p.fc[i - 1], "N.m", f"Coulomb friction, joint {i}")
-        self.parameter("uncertainty", p.uncertainty, None,
-                       "0 none; 1 M = M(z_true) + aM sin(wM t) M(z_nom) (likewise C, G); "
-                       "2 M = (1 + aM sin(wM t)) M(z_nom)")
+        self.option("uncertainty", p.uncertainty)
         for name, unit, what in (("aM", None, "amplitude of the M term"), ("wM", "rad/s", "frequency of the M term"),
                                  ("aC", None, "amplitude of the C term"), ("wC", "rad/s", "frequency of the C term"),
                                  ("aG", None, "amplitude of the G term"), ("wG", "rad/s", "frequency of the G term")):
@@ -40,7 +38,7 @@ class TwoLinkArm(FmuFace):
         for i in (1, 2):
             self.parameter(f"dq0[{i}]", 0.0, "rad/s", f"initial velocity, joint {i}")
         self.parameter("substeps", 1, None, "RK4 substeps per communication step")
-        self.parameter("ddq_mode", int(ArmAcceleration.END_OF_STEP), None, f"what ddq is: {described(ArmAcceleration)}")
+        self.option("ddq_mode", ArmAcceleration.END_OF_STEP)
         for i in (1, 2):
             self.input(f"tau[{i}]", 0.0, "N.m", f"joint torque, joint {i}")
         for i in (1, 2):
@@ -63,7 +61,8 @@ class TwoLinkArm(FmuFace):
         self.require("substeps", self.substeps >= 1, "1 or more")
         self._params = ArmParams(
             m1=self.m1, m2=self.m2, l1=self.l1, l2=self.l2, g=self.g,
-            fv=(self.fv_1, self.fv_2), fc=(self.fc_1, self.fc_2), uncertainty=self.uncertainty,
+            fv=(self.fv_1, self.fv_2), fc=(self.fc_1, self.fc_2),
+            uncertainty=checked(Uncertainty, self.uncertainty, "uncertainty"),
             aM=self.aM, wM=self.wM, aC=self.aC, wC=self.wC, aG=self.aG, wG=self.wG,
             z_nom=tuple(self.vector("z_nom", 5)))
         self._average = checked(ArmAcceleration, self.ddq_mode, "ddq_mode") == ArmAcceleration.STEP_AVERAGE

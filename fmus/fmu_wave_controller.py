@@ -1,7 +1,7 @@
 """FMU ``WaveController``: one end of a wave-variable teleoperator (``teleopmodels.wave``)."""
 from teleopmodels.arm import gravity
 from teleopmodels.controller_fmi import ControllerFace
-from teleopmodels.kinds import WaveSide, WaveTreatment, checked, described
+from teleopmodels.kinds import WaveSide, WaveTreatment, checked
 from teleopmodels.wave import EnergyLimiter, delay_gain, master_port, slave_port, wave_power
 
 
@@ -17,9 +17,8 @@ class WaveController(ControllerFace):
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
-        self.parameter("side", int(WaveSide.MASTER), None, described(WaveSide))
-        self.parameter("treatment", int(WaveTreatment.NONE), None,
-                       f"what is done to the received wave: {described(WaveTreatment)}")
+        self.option("side", WaveSide.MASTER)
+        self.option("treatment", WaveTreatment.NONE)
         self.gain_pair("b", (25.0, 25.0), "N.m.s/rad", "wave impedance")
         self.gain_pair("Kp", (300.0, 300.0), "N.m/rad", "slave side: local position gain on the commanded motion")
         self.gain_pair("Kv", (30.0, 30.0), "N.m.s/rad", "slave side: local velocity gain on the commanded motion")

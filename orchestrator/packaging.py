@@ -8,6 +8,9 @@ pythonfmu 0.7 leaves out what ``fmpy validate`` asks for; this adds, from the FM
 class's own declarations (:class:`teleopmodels.fmi.FmuFace`):
 
 * ``UnitDefinitions`` and the ``unit`` of every Real variable;
+* ``TypeDefinitions``: an Enumeration type for each option the class declares
+  (:meth:`~teleopmodels.fmi.FmuFace.option`), its items the option's members, and
+  those parameters declared as Enumerations of it (pythonfmu has no Enumeration);
 * ``ModelStructure/Outputs`` dependencies: none for an FMU without direct
   feedthrough, every input otherwise (the master algorithm orders on these);
 * ``ModelStructure/InitialUnknowns``: every output that is ``initial="calculated"``
@@ -33,7 +36,8 @@ import tempfile
 import tokenize
 import zipfile
 from pathlib import Path
-from typing import Sequence
+from enum import IntEnum
+from typing import Mapping, Sequence
 from xml.etree import ElementTree as ET
 
 from .files import replacing
@@ -188,20 +192,44 @@ def importing_all_of(entries: dict[str, bytes], package: str) -> dict[str, bytes
     return {**entries, f"{prefix}__init__.py": init.encode()}
 
 
-def complete_model_description(xml: bytes, units: dict[str, str], feedthrough: bool) -> bytes:
-    """The modelDescription ``xml`` with units, output dependencies and initial unknowns."""
+def enumeration_types(options: Mapping[str, type[IntEnum]]) -> ET.Element:
+    """``TypeDefinitions`` with one Enumeration ``SimpleType`` per option type (by
+    class name, in name order), each member an ``Item`` (its ``item`` name, value and
+    ``description``, :class:`teleopmodels.kinds.Option`)."""
+    types = ET.Element("TypeDefinitions")
+    for kind in sorted(set(options.values()), key=lambda k: k.__name__):
+        simple = ET.SubElement(types, "SimpleType", name=kind.__name__, description=kind.__doc__.strip())
+        enumeration = ET.SubElement(simple, "Enumeration")
+        for member in kind:
+            ET.SubElement(enumeration, "Item", name=member.item, value=str(member.value),
+                          description=member.description)
+    return types
+
+
+def complete_model_description(xml: bytes, units: dict[str, str], feedthrough: bool,
+                               options: Mapping[str, type[IntEnum]] | None = None) -> bytes:
+    """The modelDescription ``xml`` with units, enumeration types (``options``:
+    parameter name -> option type), output dependencies and initial unknowns."""
     root = ET.fromstring(xml)
     variables = root.find("ModelVariables").findall("ScalarVariable")
+    after = list(root).index(root.find("CoSimulation")) + 1  # the schema's order: units, then types
     if units:
         unit_defs = ET.Element("UnitDefinitions")
         for name in sorted(set(units.values())):
             ET.SubElement(unit_defs, "Unit", name=name)
-        root.insert(list(root).index(root.find("CoSimulation")) + 1, unit_defs)
+        root.insert(after, unit_defs)
+        after += 1
+    if options:
+        root.insert(after, enumeration_types(options))
     inputs, outputs, constants = [], [], set()
     for index, var in enumerate(variables, start=1):
         name = var.get("name")
         if name in units and var.find("Real") is not None:
             var.find("Real").set("unit", units[name])
+        if options and name in options:
+            integer = var.find("Integer")
+            integer.tag = "Enumeration"
+            integer.set("declaredType", options[name].__name__)
         if var.get("causality") == "input":
             inputs.append(str(index))
         elif var.get("causality") == "output":
@@ -242,7 +270,8 @@ def package(script: Path, fmu_path: Path, models_dir: Path | None = None) -> Non
         with zipfile.ZipFile(built) as src:
             entries = {i.filename: src.read(i.filename) for i in src.infolist() if not i.is_dir()}
         entries["modelDescription.xml"] = complete_model_description(entries["modelDescription.xml"],
-                                                                     instance.units, cls.FEEDTHROUGH)
+                                                                     instance.units, cls.FEEDTHROUGH,
+                                                                     instance.options)
         entries = content_named(importing_all_of(entries, MODELS_PACKAGE))
         with replacing(fmu_path) as partial, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as dst:
             for name in sorted(entries):

@@ -6,8 +6,9 @@ import pytest
 
 import reference as ref
 from conftest import Single
-from teleopmodels.arm import (ArmParams, UNCERTAINTY_ADDITIVE, UNCERTAINTY_LITERAL, UNCERTAINTY_NONE, acceleration,
-                              coriolis, gravity, inertia, kinetic_energy, potential_energy, z_from_masses)
+from teleopmodels.arm import (ArmParams, acceleration, coriolis, gravity, inertia, kinetic_energy, potential_energy,
+                              z_from_masses)
+from teleopmodels.kinds import Uncertainty
 
 FREE = {"uncertainty": 0, "fv[1]": 0.0, "fv[2]": 0.0, "fc[1]": 0.0, "fc[2]": 0.0}
 
@@ -54,7 +55,7 @@ def test_gravity_torque_holds_the_arm_at_rest(fmus):
     assert max(abs(v1), abs(v2), abs(a1), abs(a2)) < 1e-12
 
 
-@pytest.mark.parametrize("mode", [UNCERTAINTY_NONE, UNCERTAINTY_ADDITIVE, UNCERTAINTY_LITERAL])
+@pytest.mark.parametrize("mode", [Uncertainty.NONE, Uncertainty.ADDITIVE, Uncertainty.LITERAL])
 def test_acceleration_matches_a_direct_evaluation(mode):
     rng = np.random.default_rng(7 + mode)
     p = ArmParams(fv=(0.3, 0.25), fc=(0.2, 0.15), uncertainty=mode)
@@ -63,9 +64,9 @@ def test_acceleration_matches_a_direct_evaluation(mode):
         t = rng.uniform(0, 30)
         q, dq, tau, f = rng.uniform(-2, 2, 2), rng.uniform(-3, 3, 2), rng.uniform(-50, 50, 2), rng.uniform(-40, 40, 2)
         km, kc, kg = p.aM * np.sin(p.wM * t), p.aC * np.sin(p.wC * t), p.aG * np.sin(p.wG * t)
-        if mode == UNCERTAINTY_NONE:
+        if mode == Uncertainty.NONE:
             Mq, Cq, Gq = ref.M(zt, q), ref.C(zt, q, dq), ref.G(zt, q)
-        elif mode == UNCERTAINTY_ADDITIVE:
+        elif mode == Uncertainty.ADDITIVE:
             Mq, Cq, Gq = ref.M(zt, q) + km * ref.M(zn, q), ref.C(zt, q, dq) + kc * ref.C(zn, q, dq), ref.G(zt, q) + kg * ref.G(zn, q)
         else:
             Mq, Cq, Gq = (1 + km) * ref.M(zn, q), (1 + kc) * ref.C(zn, q, dq), (1 + kg) * ref.G(zn, q)
@@ -124,7 +125,7 @@ def test_the_written_out_acceleration_is_the_plain_functions_to_the_bit():
         return ((m22 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det)
 
     rng = random.Random(1)
-    for mode in (UNCERTAINTY_NONE, UNCERTAINTY_ADDITIVE, UNCERTAINTY_LITERAL):
+    for mode in (Uncertainty.NONE, Uncertainty.ADDITIVE, Uncertainty.LITERAL):
         p = ArmParams(uncertainty=mode, fv=(0.3, 0.25), fc=(0.2, 0.15))
         for _ in range(5000):
             zs = effective_z(p, p.z_true, rng.uniform(0, 30))

@@ -24,12 +24,13 @@ def _instance(fmu):
 
 
 #: The FMI types other than Real and String each FMU has (checked against the built FMUs below).
-TYPED = {"TwoLinkArm": ["Integer"], "DelayChannel": ["Integer"], "NtsmController": ["Integer"],
-         "Ntsm1Controller": ["Integer"], "Ntsm2Controller": ["Integer"], "PdDampingController": [],
-         "PdPlusDampingController": [], "WaveController": ["Integer"], "Operator": [], "HandOperator": ["Integer"],
+TYPED = {"TwoLinkArm": ["Enumeration", "Integer"], "DelayChannel": ["Enumeration", "Integer"],
+         "NtsmController": ["Enumeration", "Integer"], "Ntsm1Controller": ["Enumeration", "Integer"],
+         "Ntsm2Controller": ["Enumeration", "Integer"], "PdDampingController": [], "PdPlusDampingController": [],
+         "WaveController": ["Enumeration"], "Operator": [], "HandOperator": ["Integer"],
          "Environment": ["Boolean"], "Recorder": [],
-         "TwoLinkArmC": ["Integer"], "OperatorC": [], "EnvironmentC": ["Boolean"],
-         "DelayChannelC": ["Integer"], "NtsmControllerC": ["Integer"]}
+         "TwoLinkArmC": ["Enumeration", "Integer"], "OperatorC": [], "EnvironmentC": ["Boolean"],
+         "DelayChannelC": ["Enumeration", "Integer"], "NtsmControllerC": ["Enumeration", "Integer"]}
 
 
 def _wrong_calls():
@@ -224,10 +225,14 @@ def test_connections_between_types_follow_the_rules(tmp_path, probes, connection
 
 @pytest.mark.parametrize("parameters, message", [
     ({"y_real": 1.0}, "is an output with initial=\"calculated\": FMI 2.0 lets a master set only"),
-    ({"choice": "fast"}, "has no item 'fast' (items: idle, run, stop)"),
-    ({"choice": 2.5}, "is Enumeration, got 2.5"),
+    ({"choice": "fast"}, "$.instances.a.parameters['choice']: 'choice' of TypesProbe has no item 'fast' "
+                         "(items: 0 unset, 1 idle, 2 run, 3 stop)"),
+    ({"choice": 4}, "$.instances.a.parameters['choice']: 'choice' of TypesProbe is an Enumeration: give an item's "
+                    "name or value (items: 0 unset, 1 idle, 2 run, 3 stop), got 4"),
+    ({"choice": 2.5}, "is an Enumeration: give an item's name or value (items: 0 unset, 1 idle, 2 run, 3 stop), "
+                      "got 2.5"),
     ({"tag": 3}, "is String, got 3"),
-], ids=["calculated output", "no such item", "enumeration", "string"])
+], ids=["calculated output", "no such item", "no such value", "enumeration", "string"])
 def test_start_values_follow_fmi_2(tmp_path, probes, parameters, message):
     file = _scenario(tmp_path, {"a": {"fmu": str(probes["types"]), "parameters": parameters}})
     code, err = _run(file, tmp_path / "out")

@@ -207,8 +207,12 @@ def test_each_c_twin_swaps_in_by_changing_one_line_and_gives_the_same_bits(fmus,
             return v.start
         return str(v.start).lower() if v.type == "Boolean" else float(v.start)
 
+    def declared(v):  # an Enumeration's type, with its items
+        t = v.declaredType
+        return t and (t.name, t.description, tuple((i.name, i.value, i.description) for i in t.items))
+
     def interface(md):  # value references may differ: a host connects by name
-        return {v.name: (v.type, v.causality, v.variability, v.unit, start(v)) for v in md.modelVariables}
+        return {v.name: (v.type, v.causality, v.variability, v.unit, start(v), declared(v)) for v in md.modelVariables}
     assert interface(c_md) == interface(python_md)
     original_doc = copy.deepcopy(PAPER)
     if twin == "EnvironmentC":  # a wall the slave presses into, so that the force is not zero

@@ -444,8 +444,8 @@ def test_a_read_only_results_folder_is_one_line_naming_it(tmp_path, fmus):
     assert not list(tmp.iterdir())
 
 
-@pytest.mark.parametrize("params, message", [({"mode": 1}, "mode 1 (packet) is not in DelayChannelC"),
-                                             ({"delay_kind": 2}, "delay_kind 2 (trace) needs mode 1 (packet)")])
+@pytest.mark.parametrize("params, message", [({"mode": 1}, "mode packet is not in DelayChannelC"),
+                                             ({"delay_kind": 2}, "delay_kind trace needs mode packet")])
 def test_the_c_channel_refuses_what_only_the_python_one_does(fmus, caplog, params, message):
     c = Single(fmus["DelayChannelC"], params)
     with pytest.raises(Exception, match="fmi2ExitInitializationMode"):

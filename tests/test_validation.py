@@ -48,6 +48,25 @@ for _c in TWINS:  # each C twin swaps in for its pythonfmu FMU
 #: The constant outputs of the laws without adaptive estimates (always 0).
 NO_SUCH_STATE = {m: {"W_norm", "omega_hat"} for m in ("PdDampingController", "PdPlusDampingController", "WaveController")}
 
+#: Every option of each FMU, an Enumeration: parameter -> (its type, its items in value
+#: order 0, 1, ...), as docs/fmus.md lists them and scenarios write them.
+_ARM = {"uncertainty": ("Uncertainty", ["none", "additive", "literal"]),
+        "ddq_mode": ("ArmAcceleration", ["end_of_step", "step_average"])}
+_CHANNEL = {"mode": ("ChannelMode", ["continuous", "packet"]),
+            "delay_kind": ("DelayKind", ["constant", "sum_of_sines", "trace"]),
+            "jitter_kind": ("JitterKind", ["none", "uniform", "normal", "gamma", "pareto"]),
+            "loss_kind": ("LossKind", ["none", "bernoulli", "gilbert_elliott"])}
+_SLIDING = {"ddqr_source": ("ReceivedAcceleration", ["input", "low_pass", "from_velocity", "zero"])}
+OPTIONS = {"TwoLinkArm": _ARM, "TwoLinkArmC": _ARM, "DelayChannel": _CHANNEL, "DelayChannelC": _CHANNEL,
+           "NtsmController": _SLIDING, "NtsmControllerC": _SLIDING, "Ntsm1Controller": _SLIDING,
+           "Ntsm2Controller": _SLIDING,
+           "WaveController": {"side": ("WaveSide", ["master", "slave"]),
+                              "treatment": ("WaveTreatment", ["none", "delay_gain", "tdpa"])}}
+#: The Integer parameters left: counts and seeds, no option among them.
+INTEGERS = {"TwoLinkArm": {"substeps"}, "TwoLinkArmC": {"substeps"}, "DelayChannel": {"seed"},
+            "DelayChannelC": {"seed"}, "HandOperator": {"substeps", "moves"},
+            **{m: {"rbf_nodes"} for m in ("NtsmController", "NtsmControllerC", "Ntsm1Controller", "Ntsm2Controller")}}
+
 FEEDTHROUGH = {m: m.removesuffix("C").endswith("Controller") or m.startswith(("Environment", "HandOperator"))
                for m in CONTRACT if m != "Recorder"}
 
@@ -82,6 +101,20 @@ def test_interface_names_units_causality_and_feedthrough(fmus, model):
     deps = {len(u.dependencies) > 0 for u in md.outputs if u.variable.variability != "constant"}
     assert deps == ({FEEDTHROUGH[model]} if md.outputs else set())
     assert all(not u.dependencies for u in md.outputs if u.variable.variability == "constant")
+
+
+@pytest.mark.parametrize("model", sorted(build.MODELS))
+def test_every_option_is_an_enumeration_of_named_items(fmus, model):
+    md = read_model_description(str(fmus[model]))
+    options = {}
+    for v in md.modelVariables:
+        if v.type == "Enumeration":
+            items = v.declaredType.items
+            assert [int(i.value) for i in items] == list(range(len(items))) and all(i.description for i in items)
+            assert int(v.start) in range(len(items)) and v.causality == "parameter" and v.variability == "fixed"
+            options[v.name] = (v.declaredType.name, [i.name for i in items])
+    assert options == OPTIONS.get(model, {})
+    assert {v.name for v in md.modelVariables if v.type == "Integer"} == INTEGERS.get(model, set())
 
 
 _TWO_INSTANCES = """

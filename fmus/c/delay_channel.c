@@ -3,12 +3,12 @@
  * fmus/fmu_delay_channel.py) in C, the twin of the pythonfmu DelayChannel (same
  * variables and value references, see delay_channel.xml).
  *
- *   y(t) = u(t - d(t)),  d(t) = d0 + sum_i a_i sin(w_i t)  (delay_kind 1; 0: d0)
+ *   y(t) = u(t - d(t)),  d(t) = d0 + sum_i a_i sin(w_i t)  (delay_kind sum_of_sines; constant: d0)
  *
  * The input is sampled at every communication point (the value held over the step
  * starting there) and the output interpolated linearly between samples; before
  * t - d(t) reaches the first sample the output is y0. `delay`, `delay_rate` and
- * `delay_accel` are d, d' and d''. Packet mode (mode 1) and traces are refused at
+ * `delay_accel` are d, d' and d''. Packet mode (mode packet) and traces are refused at
  * initialization: they are the pythonfmu DelayChannel's. No direct feedthrough.
  */
 #include <math.h>
@@ -159,16 +159,15 @@ static int initialize(Channel *c)
 {
     State *s = &c->s;
     const double *r = s->r;
-    if (s->i[VR_MODE] != 0) {
-        say(&c->host, fmi2Error, s->i[VR_MODE] == 1
-            ? "mode 1 (packet) is not in DelayChannelC: use the pythonfmu DelayChannel"
-            : "mode must be one of 0 continuous; 1 packet");
+    s->kind = s->i[VR_KIND];
+    if (s->kind < 0 || s->kind > 2) return refuse_option(&c->host, "delay_kind", "0 constant; 1 sum_of_sines; 2 trace", s->kind);
+    if (s->i[VR_MODE] == 1) {
+        say(&c->host, fmi2Error, "mode packet is not in DelayChannelC: use the pythonfmu DelayChannel");
         return 0;
     }
-    s->kind = s->i[VR_KIND];
-    if (s->kind != 0 && s->kind != 1) {
-        say(&c->host, fmi2Error, s->kind == 2 ? "delay_kind 2 (trace) needs mode 1 (packet)"
-                                              : "delay_kind must be one of 0 constant; 1 sum of sines; 2 trace");
+    if (s->i[VR_MODE] != 0) return refuse_option(&c->host, "mode", "0 continuous; 1 packet", s->i[VR_MODE]);
+    if (s->kind == 2) {
+        say(&c->host, fmi2Error, "delay_kind trace needs mode packet");
         return 0;
     }
     if (!(0.0 <= r[VR_D0] && r[VR_D0] < 1e6)) return refuse(&c->host, "d0", "a delay in s, 0 or more", r[VR_D0]);

@@ -11,9 +11,40 @@
     <Unit name="rad/s"/>
     <Unit name="s"/>
   </UnitDefinitions>
+  <TypeDefinitions>
+    <SimpleType name="ChannelMode" description="How the channel carries its signal.">
+      <Enumeration>
+        <Item name="continuous" value="0" description="y(t) = u(t - d(t)), interpolated between samples"/>
+        <Item name="packet" value="1" description="packets sent every send_period, each with its own delay"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="DelayKind" description="The base delay.">
+      <Enumeration>
+        <Item name="constant" value="0" description="d0"/>
+        <Item name="sum_of_sines" value="1" description="d0 + sum a_i sin(w_i t)"/>
+        <Item name="trace" value="2" description="replayed from a trace (packet mode)"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="JitterKind" description="The random extra delay of a packet (teleopmodels.network.Jitter).">
+      <Enumeration>
+        <Item name="none" value="0" description="no jitter"/>
+        <Item name="uniform" value="1" description="uniform on [0, jitter_scale]"/>
+        <Item name="normal" value="2" description="normal of mean jitter_mean and deviation jitter_scale, redrawn until &gt;= 0"/>
+        <Item name="gamma" value="3" description="gamma of shape jitter_shape and scale jitter_scale"/>
+        <Item name="pareto" value="4" description="Lomax (Pareto II): jitter_scale (U^(-1/jitter_shape) - 1)"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="LossKind" description="Packet loss (teleopmodels.network.Loss).">
+      <Enumeration>
+        <Item name="none" value="0" description="no loss"/>
+        <Item name="bernoulli" value="1" description="each packet lost with probability loss_rate"/>
+        <Item name="gilbert_elliott" value="2" description="bursts: a two-state chain (ge_p, ge_r) losing ge_loss_good or ge_loss_bad"/>
+      </Enumeration>
+    </SimpleType>
+  </TypeDefinitions>
   <ModelVariables>
-    <ScalarVariable name="mode" valueReference="0" description="0 continuous; 1 packet" causality="parameter" variability="fixed" initial="exact"><Integer start="0"/></ScalarVariable>
-    <ScalarVariable name="delay_kind" valueReference="1" description="0 constant; 1 sum of sines; 2 trace" causality="parameter" variability="fixed" initial="exact"><Integer start="1"/></ScalarVariable>
+    <ScalarVariable name="mode" valueReference="0" description="How the channel carries its signal." causality="parameter" variability="fixed" initial="exact"><Enumeration declaredType="ChannelMode" start="0"/></ScalarVariable>
+    <ScalarVariable name="delay_kind" valueReference="1" description="The base delay." causality="parameter" variability="fixed" initial="exact"><Enumeration declaredType="DelayKind" start="1"/></ScalarVariable>
     <ScalarVariable name="d0" valueReference="2" description="constant part of the delay" causality="parameter" variability="fixed" initial="exact"><Real start="0.2" unit="s"/></ScalarVariable>
     <ScalarVariable name="a[1]" valueReference="3" description="amplitude of sine 1" causality="parameter" variability="fixed" initial="exact"><Real start="0.05" unit="s"/></ScalarVariable>
     <ScalarVariable name="a[2]" valueReference="4" description="amplitude of sine 2" causality="parameter" variability="fixed" initial="exact"><Real start="0.06" unit="s"/></ScalarVariable>
@@ -29,11 +60,11 @@
     <ScalarVariable name="y0[6]" valueReference="14" description="output 6 before the first sample or packet arrives" causality="parameter" variability="fixed" initial="exact"><Real start="0"/></ScalarVariable>
     <ScalarVariable name="send_period" valueReference="15" description="packet mode: time between two packets" causality="parameter" variability="fixed" initial="exact"><Real start="0.001" unit="s"/></ScalarVariable>
     <ScalarVariable name="seed" valueReference="16" description="packet mode: seed of the jitter and loss random stream" causality="parameter" variability="fixed" initial="exact"><Integer start="1"/></ScalarVariable>
-    <ScalarVariable name="jitter_kind" valueReference="17" description="0 none; 1 uniform; 2 normal; 3 gamma; 4 pareto" causality="parameter" variability="fixed" initial="exact"><Integer start="0"/></ScalarVariable>
+    <ScalarVariable name="jitter_kind" valueReference="17" description="packet mode: the random extra delay of a packet" causality="parameter" variability="fixed" initial="exact"><Enumeration declaredType="JitterKind" start="0"/></ScalarVariable>
     <ScalarVariable name="jitter_mean" valueReference="18" description="mean of the normal jitter" causality="parameter" variability="fixed" initial="exact"><Real start="0" unit="s"/></ScalarVariable>
     <ScalarVariable name="jitter_scale" valueReference="19" description="uniform width, normal std, gamma or Pareto scale" causality="parameter" variability="fixed" initial="exact"><Real start="0" unit="s"/></ScalarVariable>
     <ScalarVariable name="jitter_shape" valueReference="20" description="gamma or Pareto shape" causality="parameter" variability="fixed" initial="exact"><Real start="1"/></ScalarVariable>
-    <ScalarVariable name="loss_kind" valueReference="21" description="0 none; 1 bernoulli; 2 gilbert elliott" causality="parameter" variability="fixed" initial="exact"><Integer start="0"/></ScalarVariable>
+    <ScalarVariable name="loss_kind" valueReference="21" description="packet mode: packet loss" causality="parameter" variability="fixed" initial="exact"><Enumeration declaredType="LossKind" start="0"/></ScalarVariable>
     <ScalarVariable name="loss_rate" valueReference="22" description="Bernoulli loss probability" causality="parameter" variability="fixed" initial="exact"><Real start="0"/></ScalarVariable>
     <ScalarVariable name="ge_p" valueReference="23" description="Gilbert-Elliott: probability good -&gt; bad, per packet" causality="parameter" variability="fixed" initial="exact"><Real start="0"/></ScalarVariable>
     <ScalarVariable name="ge_r" valueReference="24" description="Gilbert-Elliott: probability bad -&gt; good, per packet" causality="parameter" variability="fixed" initial="exact"><Real start="1"/></ScalarVariable>

@@ -52,6 +52,16 @@ static int refuse(const Host *h, const char *name, const char *what, double valu
     return 0;
 }
 
+/* Logs that the Enumeration parameter `name` is none of `items` ("0 a; 1 b", the
+   words of teleopmodels.kinds.described); returns 0. */
+static int refuse_option(const Host *h, const char *name, const char *items, int value)
+{
+    char msg[200];
+    snprintf(msg, sizeof msg, "%s must be one of %s; got %d", name, items, value);
+    say(h, fmi2Error, msg);
+    return 0;
+}
+
 /* Logs why `call` refuses value reference vr (names: by value reference, n of them);
    returns fmi2Error. */
 static fmi2Status refuse_access(const Host *h, const char *call, fmi2ValueReference vr,

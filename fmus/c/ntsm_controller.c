@@ -207,13 +207,8 @@ static int parameters_in_range(Controller *c)
 {
     const Host *h = &c->host;
     const double *r = c->s.r;
-    if (c->s.source < SOURCE_INPUT || c->s.source > SOURCE_ZERO) {
-        char msg[160];
-        snprintf(msg, sizeof msg, "ddqr_source must be one of 0 input; 1 low pass; 2 from velocity; 3 zero; got %d",
-                 c->s.source);
-        say(h, fmi2Error, msg);
-        return 0;
-    }
+    if (c->s.source < SOURCE_INPUT || c->s.source > SOURCE_ZERO)
+        return refuse_option(h, "ddqr_source", "0 input; 1 low_pass; 2 from_velocity; 3 zero", c->s.source);
     int filtered = c->s.source == SOURCE_LOW_PASS || c->s.source == SOURCE_FROM_VELOCITY;
     if (filtered && !(r[VR_DDQR_FILTER] > 0.0)) return refuse(h, "ddqr_filter", "positive", r[VR_DDQR_FILTER]);
     if (!(0.0 < r[VR_SIGMA] && r[VR_SIGMA] <= 1.0))

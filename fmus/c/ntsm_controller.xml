@@ -17,6 +17,16 @@
     <Unit name="rad/s2" />
     <Unit name="s" />
   </UnitDefinitions>
+  <TypeDefinitions>
+    <SimpleType name="ReceivedAcceleration" description="The remote acceleration a sliding-mode controller feeds forward (eq. (15)).">
+      <Enumeration>
+        <Item name="input" value="0" description="the ddqr input as received"/>
+        <Item name="low_pass" value="1" description="ddqr through a first-order low-pass of time constant ddqr_filter"/>
+        <Item name="from_velocity" value="2" description="the filtered derivative of the received velocity dqr"/>
+        <Item name="zero" value="3" description="none"/>
+      </Enumeration>
+    </SimpleType>
+  </TypeDefinitions>
   <ModelVariables>
     <ScalarVariable name="q[1]" valueReference="0" description="local joint position, joint 1" causality="input" variability="continuous">
       <Real start="0" unit="rad" />
@@ -150,8 +160,8 @@
     <ScalarVariable name="rbf_b" valueReference="43" description="RBF width b" causality="parameter" variability="fixed" initial="exact">
       <Real start="10" />
     </ScalarVariable>
-    <ScalarVariable name="ddqr_source" valueReference="44" description="the remote acceleration fed forward: 0 input; 1 low pass; 2 from velocity; 3 zero" causality="parameter" variability="fixed" initial="exact">
-      <Integer start="0" />
+    <ScalarVariable name="ddqr_source" valueReference="44" description="The remote acceleration a sliding-mode controller feeds forward (eq. (15))." causality="parameter" variability="fixed" initial="exact">
+      <Enumeration declaredType="ReceivedAcceleration" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="ddqr_filter" valueReference="45" description="time constant of the low-pass or the differentiator of ddqr_source" causality="parameter" variability="fixed" initial="exact">
       <Real start="0.01" unit="s" />

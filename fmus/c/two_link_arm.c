@@ -7,8 +7,8 @@
  *   M(q) q'' + C(q, q') q' + G(q) + fv q' + fc sign(q') = tau + J(q)^T F
  *
  * z = ((m1+m2) l1^2, m2 l2^2, m2 l1 l2, (m1+m2) l1, m2 l2); q1 from the horizontal,
- * q2 relative to link 1, gravity along -y. Uncertainty mode 1 uses
- * M(z_true + aM sin(wM t) z_nom) (likewise C, G: M, C, G are linear in z), mode 2
+ * q2 relative to link 1, gravity along -y. Uncertainty additive (1) uses
+ * M(z_true + aM sin(wM t) z_nom) (likewise C, G: M, C, G are linear in z), literal (2)
  * M((1 + aM sin(wM t)) z_nom). doStep integrates by classical RK4 with the inputs
  * held, in `substeps` equal substeps; ddq is the acceleration at the end of the
  * step, or with ddq_mode = 1 the step average (dq(t+h) - dq(t)) / h (0 before the
@@ -195,8 +195,12 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c)
 {
     Arm *a = c;
     if (!parameters_in_range(a)) return fmi2Error;
+    if (a->s.uncertainty < 0 || a->s.uncertainty > 2) {
+        refuse_option(&a->host, "uncertainty", "0 none; 1 additive; 2 literal", a->s.uncertainty);
+        return fmi2Error;
+    }
     if (a->s.ddq_mode != 0 && a->s.ddq_mode != 1) {
-        say(&a->host, fmi2Error, "ddq_mode must be one of 0 end of step; 1 step average");
+        refuse_option(&a->host, "ddq_mode", "0 end_of_step; 1 step_average", a->s.ddq_mode);
         return fmi2Error;
     }
     publish_initial(&a->s);

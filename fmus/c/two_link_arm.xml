@@ -17,6 +17,21 @@
     <Unit name="rad/s"/>
     <Unit name="rad/s2"/>
   </UnitDefinitions>
+  <TypeDefinitions>
+    <SimpleType name="ArmAcceleration" description="What the arm publishes as ddq after doStep(t, h).">
+      <Enumeration>
+        <Item name="end_of_step" value="0" description="q'' at t + h with the inputs held"/>
+        <Item name="step_average" value="1" description="(q'(t + h) - q'(t)) / h"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="Uncertainty" description="The time-varying model uncertainty of the arm (teleopmodels.arm.effective_z).">
+      <Enumeration>
+        <Item name="none" value="0" description="M, C and G of the true parameters"/>
+        <Item name="additive" value="1" description="M = M(z_true) + aM sin(wM t) M(z_nom), likewise C and G (MODEL-NOTES default)"/>
+        <Item name="literal" value="2" description="M = (1 + aM sin(wM t)) M(z_nom), likewise C and G (the paper's eq. (2) as printed)"/>
+      </Enumeration>
+    </SimpleType>
+  </TypeDefinitions>
   <ModelVariables>
     <ScalarVariable name="m1" valueReference="0" description="mass of link 1" causality="parameter" variability="fixed" initial="exact"><Real start="2.51" unit="kg"/></ScalarVariable>
     <ScalarVariable name="m2" valueReference="1" description="mass of link 2" causality="parameter" variability="fixed" initial="exact"><Real start="1.32" unit="kg"/></ScalarVariable>
@@ -27,7 +42,7 @@
     <ScalarVariable name="fv[2]" valueReference="6" description="viscous friction, joint 2" causality="parameter" variability="fixed" initial="exact"><Real start="0.3" unit="N.m.s/rad"/></ScalarVariable>
     <ScalarVariable name="fc[1]" valueReference="7" description="Coulomb friction, joint 1" causality="parameter" variability="fixed" initial="exact"><Real start="0.2" unit="N.m"/></ScalarVariable>
     <ScalarVariable name="fc[2]" valueReference="8" description="Coulomb friction, joint 2" causality="parameter" variability="fixed" initial="exact"><Real start="0.2" unit="N.m"/></ScalarVariable>
-    <ScalarVariable name="uncertainty" valueReference="9" description="0 none; 1 M = M(z_true) + aM sin(wM t) M(z_nom) (likewise C, G); 2 M = (1 + aM sin(wM t)) M(z_nom)" causality="parameter" variability="fixed" initial="exact"><Integer start="1"/></ScalarVariable>
+    <ScalarVariable name="uncertainty" valueReference="9" description="The time-varying model uncertainty of the arm (teleopmodels.arm.effective_z)." causality="parameter" variability="fixed" initial="exact"><Enumeration declaredType="Uncertainty" start="1"/></ScalarVariable>
     <ScalarVariable name="aM" valueReference="10" description="amplitude of the M term" causality="parameter" variability="fixed" initial="exact"><Real start="0.1"/></ScalarVariable>
     <ScalarVariable name="wM" valueReference="11" description="frequency of the M term" causality="parameter" variability="fixed" initial="exact"><Real start="2" unit="rad/s"/></ScalarVariable>
     <ScalarVariable name="aC" valueReference="12" description="amplitude of the C term" causality="parameter" variability="fixed" initial="exact"><Real start="0.08"/></ScalarVariable>
@@ -54,7 +69,7 @@
     <ScalarVariable name="dq[2]" valueReference="33" description="joint velocity 2" causality="output" variability="continuous" initial="calculated"><Real unit="rad/s"/></ScalarVariable>
     <ScalarVariable name="ddq[1]" valueReference="34" description="joint acceleration 1 over the last step, as ddq_mode says (0 at the start)" causality="output" variability="continuous" initial="calculated"><Real unit="rad/s2"/></ScalarVariable>
     <ScalarVariable name="ddq[2]" valueReference="35" description="joint acceleration 2 over the last step, as ddq_mode says (0 at the start)" causality="output" variability="continuous" initial="calculated"><Real unit="rad/s2"/></ScalarVariable>
-    <ScalarVariable name="ddq_mode" valueReference="36" description="what ddq is: 0 end of step; 1 step average" causality="parameter" variability="fixed" initial="exact"><Integer start="0"/></ScalarVariable>
+    <ScalarVariable name="ddq_mode" valueReference="36" description="What the arm publishes as ddq after doStep(t, h)." causality="parameter" variability="fixed" initial="exact"><Enumeration declaredType="ArmAcceleration" start="0"/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>

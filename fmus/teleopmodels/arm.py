@@ -22,15 +22,10 @@ from dataclasses import dataclass
 from math import copysign, cos, sin
 from typing import Tuple
 
+from .kinds import Uncertainty
+
 Vec2 = Tuple[float, float]
 Z = Tuple[float, float, float, float, float]
-
-#: Uncertainty modes of :class:`ArmParams` (an Integer FMU parameter).
-UNCERTAINTY_NONE = 0
-#: ``M = M(z_true) + aM sin(wM t) M(z_nom)``, likewise C and G (MODEL-NOTES default).
-UNCERTAINTY_ADDITIVE = 1
-#: ``M = (1 + aM sin(wM t)) M(z_nom)``, likewise C and G (literal eq. (2)).
-UNCERTAINTY_LITERAL = 2
 
 
 def z_from_masses(m1: float, m2: float, l1: float, l2: float) -> Z:
@@ -100,7 +95,7 @@ class ArmParams:
     g: float = 9.8
     fv: Vec2 = (0.3, 0.3)
     fc: Vec2 = (0.2, 0.2)
-    uncertainty: int = UNCERTAINTY_ADDITIVE
+    uncertainty: Uncertainty = Uncertainty.ADDITIVE
     aM: float = 0.1
     wM: float = 2.0
     aC: float = 0.08
@@ -122,11 +117,11 @@ def effective_z(p: ArmParams, z_true: Z, t: float) -> Tuple[Z, Z, Z]:
     ``(1 + a sin(w t)) z_nom``.
     """
     mode = p.uncertainty
-    if mode == UNCERTAINTY_NONE:
+    if mode == Uncertainty.NONE:
         return z_true, z_true, z_true
     zn = p.z_nom
     km, kc, kg = p.aM * sin(p.wM * t), p.aC * sin(p.wC * t), p.aG * sin(p.wG * t)
-    if mode == UNCERTAINTY_LITERAL:
+    if mode == Uncertainty.LITERAL:
         return _combine(zn, km, zn), _combine(zn, kc, zn), _combine(zn, kg, zn)
     return _combine(z_true, km, zn), _combine(z_true, kc, zn), _combine(z_true, kg, zn)
 

@@ -30,7 +30,7 @@ from typing import Sequence
 
 from .filters import FirstOrder
 from .fmi import FmuFace
-from .kinds import ReceivedAcceleration, checked, described
+from .kinds import ReceivedAcceleration, checked
 from .pd import PdGains, pd_law
 from .sliding import Estimates, LawOutput, RbfNetwork, ReachingGains
 from .timebase import nearest_tick, to_seconds
@@ -141,8 +141,7 @@ class SlidingModeFace(ControllerFace):
         self.parameter("rbf_c0", -1.5, None, "centre of the first RBF node (every input dimension)")
         self.parameter("rbf_dc", 0.5, None, "spacing of the RBF centres")
         self.parameter("rbf_b", 10.0, None, "RBF width b")
-        self.parameter("ddqr_source", int(ReceivedAcceleration.INPUT), None,
-                       f"the remote acceleration fed forward: {described(ReceivedAcceleration)}")
+        self.option("ddqr_source", ReceivedAcceleration.INPUT)
         self.parameter("ddqr_filter", 0.01, "s", "time constant of the low-pass or the differentiator of ddqr_source")
         self.est = Estimates()
 

@@ -1,8 +1,8 @@
 """The thin FMI face shared by the project's pythonfmu FMUs.
 
 An FMU class derives from :class:`FmuFace`, declares its variables with
-:meth:`parameter`, :meth:`input` and :meth:`output` (FMI structured names such as
-``q[1]``, an SI unit, a description), and calls the plain functions of this package
+:meth:`parameter`, :meth:`option`, :meth:`input` and :meth:`output` (FMI structured
+names such as ``q[1]``, an SI unit, a description), and calls the plain functions of this package
 from ``exit_initialization_mode`` and ``do_step``.
 
 Conventions every FMU here follows (the master algorithm relies on them):
@@ -34,9 +34,11 @@ import pickle
 import random
 import types
 from operator import attrgetter
-from typing import Any, ClassVar, Dict, List
+from typing import Any, ClassVar, Dict, List, Type
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real, String
+
+from .kinds import Option
 
 #: A step end within this many seconds of an announced event is taken to be on it:
 #: ``t + h`` in floating point can miss a tick-exact event time by an ulp.
@@ -48,7 +50,7 @@ _TYPES = {float: Real, int: Integer, bool: Boolean, str: String}
 #: table, whose getters and setters are closures over the instance, the log queue)
 #: and the lookup caches, which the instance rebuilds on demand.
 _NOT_STATE = frozenset({"vars", "instance_name", "resources", "visible", "log_queue", "guid", "logger",
-                        "units", "_name_cache", "_getter_cache"})
+                        "units", "options", "_name_cache", "_getter_cache"})
 
 
 #: The built-in types a serialized state may contain (data only: no callables).
@@ -97,6 +99,7 @@ class FmuFace(Fmi2Slave):
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
         self.units: Dict[str, str] = {}
+        self.options: Dict[str, Type[Option]] = {}
         self._name_cache: Dict[tuple, tuple] = {}
         self._getter_cache: Dict[tuple, object] = {}
         self._initializing = False
@@ -134,6 +137,15 @@ class FmuFace(Fmi2Slave):
         """A fixed parameter, set before initialization; its type is that of ``value``."""
         self._declare(name, value, Fmi2Causality.parameter, unit, description,
                       Fmi2Variability.fixed, Fmi2Initial.exact)
+
+    def option(self, name: str, default: Option, description: str = "") -> None:
+        """A fixed parameter of the enumeration type ``type(default)`` (default
+        description: the type's own). pythonfmu declares it an Integer, as FMI 2.0
+        sets an Enumeration; the build turns it into an Enumeration of that type
+        (:func:`orchestrator.packaging.complete_model_description`)."""
+        kind = type(default)
+        self.parameter(name, int(default), None, description or kind.__doc__.strip())
+        self.options[name] = kind
 
     def input(self, name: str, start: float, unit: str | None = None, description: str = "") -> None:
         """A continuous Real input with its start value."""

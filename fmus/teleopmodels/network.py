@@ -182,7 +182,7 @@ def bundled_traces(resources: str | None) -> Path:
 def load_trace(name: str, bundled: Path = TRACES) -> Trace:
     """The trace ``name``: one of the traces in ``bundled``, else a path."""
     if not name:
-        raise ValueError("delay_kind 2 replays a trace: set the parameter 'trace'")
+        raise ValueError("delay_kind trace replays a trace: set the parameter 'trace'")
     for path in (bundled / name, Path(name)):
         if path.is_file():
             return Trace.parse(path.read_text(), str(path))
