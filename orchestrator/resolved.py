@@ -11,7 +11,7 @@ the run to the bit, and refuses an FMU whose content is not the one it ran with.
 """
 from __future__ import annotations
 
-from . import archives, build
+from . import archives, build, enumerations
 from .scenario import System
 from teleopmodels.timebase import to_seconds
 
@@ -30,6 +30,12 @@ def _is_project_model(model: str, fmu, digest: str, built_digests: dict[str, str
     return built_digests[model] == digest
 
 
+def _named(var, kind: str, value):
+    """An Enumeration's value by its item's name, as the landed scenarios write it
+    (the scenario refused a value that names no item)."""
+    return enumerations.name_of(var, value) if kind == "Enumeration" else value
+
+
 def document(system: System) -> dict:
     """The resolved scenario document of ``system`` (see the module doc)."""
     instances, built_digests = {}, {}
@@ -38,7 +44,8 @@ def document(system: System) -> dict:
         model = inst.md.coSimulation.modelIdentifier
         instances[name] = {"fmu": model if _is_project_model(model, inst.fmu, digest, built_digests) else str(inst.fmu.resolve()),
                            "content_sha256": digest,
-                           "parameters": {p: value for p, (_, _, value) in inst.parameters.items()}}
+                           "parameters": {p: _named(inst.variables[p], kind, value)
+                                          for p, (kind, _, value) in inst.parameters.items()}}
     connections = []
     for c in system.connections:
         pair: list = [f"{c.source}.{c.output}", f"{c.destination}.{c.input}"]

@@ -28,7 +28,7 @@ from fmpy.model_description import ModelDescription, ScalarVariable
 
 from teleopmodels.timebase import NotWholeTicks, nearest_tick, to_seconds, to_ticks
 
-from . import archives, coupling as schemes, isolation
+from . import archives, coupling as schemes, enumerations, isolation
 from . import writers
 
 _SLICE = re.compile(r"^(?P<base>.*)\[(?P<a>\d+):(?P<b>\d+)\]$")
@@ -401,12 +401,11 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
             why = not_settable(var)
             if why:
                 raise ScenarioError(file, ppath, f"'{pname}' of {md.modelName} {why}")
-            if var.type == "Enumeration" and isinstance(value, str):  # an item by its name
-                items = {item.name: int(item.value) for item in (var.declaredType.items if var.declaredType else [])}
-                if value not in items:
-                    raise ScenarioError(file, ppath, f"'{pname}' of {md.modelName} has no item '{value}' "
-                                                     f"(items: {', '.join(items) or 'none declared'})")
-                value = items[value]
+            if var.type == "Enumeration":  # an item by its name or its value
+                try:
+                    value = enumerations.value_of(var, value)
+                except ValueError as exc:
+                    raise ScenarioError(file, ppath, f"'{pname}' of {md.modelName} {exc}") from None
             if not _typed(value, var.type):
                 raise ScenarioError(file, ppath, f"'{pname}' of {md.modelName} is {var.type}, got {json.dumps(value)}")
             inst.parameters[pname] = (var.type, var.valueReference, float(value) if var.type == "Real" else value)

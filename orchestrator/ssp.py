@@ -67,13 +67,6 @@ def _q(ns: str, tag: str) -> str:
     return f"{{{ns}}}{tag}"
 
 
-def item_name(var, value: int) -> str | None:
-    """The name of the item of ``var``'s enumeration type with ``value`` (``None``
-    when the type has no such item)."""
-    items = var.declaredType.items if var.declaredType else []
-    return next((item.name for item in items if int(item.value) == value), None)
-
-
 def value_text(kind: str, value) -> str:
     """A parameter value as SSP and fmucontainer write it: ``true``/``false``, the
     shortest round-trip form of a Real, the integer or string itself."""
@@ -105,9 +98,8 @@ def system_structure(system: System) -> bytes:
             params = ET.SubElement(pset, _q(SSV, "Parameters"))
             for pname, (kind, _, value) in inst.parameters.items():
                 p = ET.SubElement(params, _q(SSV, "Parameter"), name=pname)
-                if kind == "Enumeration":  # SSV names the item; a value that is none goes as an Integer
-                    name = item_name(inst.variables[pname], value)
-                    kind, value = ("Enumeration", name) if name is not None else ("Integer", value)
+                if kind == "Enumeration":  # by value: libcosim and ecos read no ssv:Enumeration (docs/interop.md)
+                    kind = "Integer"
                 ET.SubElement(p, _q(SSV, kind), value=value_text(kind, value))
     connections = ET.SubElement(sys_el, _q(SSD, "Connections"))
     for c in system.connections:

@@ -28,7 +28,7 @@ from typing import Any, Mapping, Sequence
 
 from teleopmodels.timebase import to_seconds
 
-from . import loops
+from . import enumerations, loops
 from .algorithm import MasterAlgorithm
 from .analysis.metrics import MetricsObserver
 from .execution import Execution
@@ -131,8 +131,9 @@ class Simulation:
             raise TypeError(f"'{name}' is a {var.type}: get reads Real, Integer, Enumeration and Boolean variables")
         return getter([var.valueReference])[0]
 
-    def set(self, name: str, value: float | int | bool) -> None:
-        """Write an unconnected input or a tunable parameter before the next step."""
+    def set(self, name: str, value: float | int | bool | str) -> None:
+        """Write an unconnected input or a tunable parameter before the next step (an
+        Enumeration by its item's name or value)."""
         self._alive()
         instance, var = self._variable(name)
         if (instance, var.name) in self._connected:
@@ -145,6 +146,11 @@ class Simulation:
                   "Boolean": (fmu.setBoolean, bool)}.get(var.type)
         if setter is None:
             raise TypeError(f"'{name}' is a {var.type}: set writes Real, Integer, Enumeration and Boolean variables")
+        if var.type == "Enumeration":
+            try:
+                value = enumerations.value_of(var, value)
+            except ValueError as exc:
+                raise ValueError(f"'{name}' {exc}") from None
         setter[0]([var.valueReference], [setter[1](value)])
 
     def save_state(self) -> SavedState:

@@ -38,7 +38,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from . import build, engine, loops, sweep, tasks
+from . import build, engine, enumerations, loops, sweep, tasks
 from .scenario import ScenarioError, System, check_schema, from_document, read_json
 from .tasks import SERIES, Task, run_task
 
@@ -202,9 +202,18 @@ def _seed_reaches(variant: sweep.Expanded, defaults: dict[str, dict]) -> bool:
         model = spec["fmu"]
         if model not in defaults:
             md = read_model_description(str(build.resolve_model(model)))
-            defaults[model] = {v.name: v.start for v in md.modelVariables}
-        given = spec.get("parameters", {})
-        if rule(lambda name: given[name] if name in given else defaults[model][name]):
+            defaults[model] = {v.name: v for v in md.modelVariables}
+        given, variables = spec.get("parameters", {}), defaults[model]
+
+        def value(name: str):
+            var = variables[name]
+            if name not in given:
+                return var.start
+            return enumerations.value_of(var, given[name]) if var.type == "Enumeration" else given[name]
+        try:
+            if rule(value):
+                return True
+        except ValueError:  # a value no item names: validating the variant refuses it, naming it
             return True
     return False
 

@@ -62,7 +62,7 @@ def model_description(identifier: str, variable_step: bool = True, step_size: fl
     canBeInstantiatedOnlyOncePerProcess="{str(once_per_process).lower()}" canNotUseMemoryManagementFunctions="true"/>
   <TypeDefinitions>
     <SimpleType name="Mode"><Enumeration>
-      <Item name="idle" value="1"/><Item name="run" value="2"/><Item name="stop" value="3"/>
+      <Item name="unset" value="0"/><Item name="idle" value="1"/><Item name="run" value="2"/><Item name="stop" value="3"/>
     </Enumeration></SimpleType>
   </TypeDefinitions>
   <DefaultExperiment startTime="0.0" stopTime="1.0"{step}/>

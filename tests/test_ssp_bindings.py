@@ -38,13 +38,19 @@ def _parameter_file(path: Path, params: list[ET.Element]) -> None:
     ET.ElementTree(root).write(path, xml_declaration=True, encoding="utf-8")
 
 
+#: The items of the paper's options (docs/fmus.md), by value.
+ITEMS = {"uncertainty": {0: "none", 1: "additive", 2: "literal"}, "delay_kind": {0: "constant", 1: "sum_of_sines"}}
+
+
 @pytest.fixture(scope="module")
 def tool_package(tmp_path_factory, fmus):
     """paper_1ms.json exported, then rewritten as another tool writes a package: every
     component's values in a parameter file beside the SSD; master_ctrl's lam[1] given as
     'lambda_1' = 3.3 and mapped by an .ssm with factor 2 (6.6, its value); slave_ctrl's
     eta set again by a system-level binding with the prefix 'slave_ctrl.'; a name no
-    variable has, which is ignored (with a warning)."""
+    variable has, which is ignored (with a warning); the Enumeration options as
+    ``ssv:Enumeration`` by their items' names, as SSP 1.0 writes them (the export writes
+    their values, for libcosim and ecos)."""
     from orchestrator import ssp
     from orchestrator.runner import load_system
 
@@ -62,6 +68,11 @@ def tool_package(tmp_path_factory, fmus):
         params = list(values.find(_q(SSV, "ParameterSet")).find(_q(SSV, "Parameters")))
         binding.remove(values)
         name = comp.get("name")
+        for p in params:
+            if p.get("name") in ITEMS:
+                value = p.find(_q(SSV, "Integer"))
+                p.remove(value)
+                ET.SubElement(p, _q(SSV, "Enumeration"), value=ITEMS[p.get("name")][int(value.get("value"))])
         if name == "master_ctrl":
             for p in params:
                 if p.get("name") == "lam[1]":
@@ -85,6 +96,7 @@ def tool_package(tmp_path_factory, fmus):
     system.insert(list(system).index(system.find(_q(SSD, "Connections"))) + 1, system_bindings)
     tree.write(folder / "SystemStructure.ssd", xml_declaration=True, encoding="utf-8")
     assert "ParameterValues" not in (folder / "SystemStructure.ssd").read_text()  # every value is in a file now
+    assert '<ssv:Enumeration value="sum_of_sines"' in (folder / "parameters" / "channel_ms.ssv").read_text()
     return folder
 
 
