@@ -33,8 +33,8 @@ def test_the_network_sweep_is_the_24_hand_written_variants(tmp_path):
         assert json.dumps(new.variants[name].document) == json.dumps(v.document), name  # key order too
         assert (new.variants[name].label, new.variants[name].changed) == (v.label, v.changed)
     assert new.variants["PD2_j2.5_l1"].swept == {
-        "law": "PD2", "jitter": "j2.5", "channel_*.jitter_kind": 3, "channel_*.jitter_shape": 2.0,
-        "channel_*.jitter_scale": 0.0025, "loss": "l1", "channel_*.loss_kind": 1, "channel_*.loss_rate": 0.01}
+        "law": "PD2", "jitter": "j2.5", "channel_*.jitter_kind": "gamma", "channel_*.jitter_shape": 2.0,
+        "channel_*.jitter_scale": 0.0025, "loss": "l1", "channel_*.loss_kind": "bernoulli", "channel_*.loss_rate": 0.01}
 
 
 @pytest.mark.slow
