@@ -15,6 +15,7 @@ import hashlib
 import subprocess
 import sys
 import tempfile
+from functools import lru_cache
 from importlib.metadata import version
 from importlib.util import find_spec
 from pathlib import Path
@@ -88,8 +89,15 @@ def source_hash(model: str) -> str:
     for f in files:
         h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
     for tool in tools:
-        h.update(version(tool).encode())
+        h.update(_version(tool).encode())
     return h.hexdigest()
+
+
+@lru_cache(maxsize=None)
+def _version(tool: str) -> str:
+    """The installed version of ``tool``, looked up once: importlib.metadata searches the
+    whole of sys.path, which grows by a folder for every pythonfmu FMU loaded."""
+    return version(tool)
 
 
 def fmu_path(model: str) -> Path:

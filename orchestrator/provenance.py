@@ -31,9 +31,23 @@ def _compiler() -> dict | None:
     return c_compiler_version()
 
 
+@lru_cache(maxsize=1)
+def _versions() -> tuple[tuple[str, str | None], ...]:
+    """The versions of :data:`PACKAGES`, looked up once per process (importlib.metadata
+    searches all of sys.path, which every pythonfmu FMU loaded makes longer)."""
+    found = []
+    for p in PACKAGES:
+        try:
+            found.append((p, version(p)))
+        except PackageNotFoundError:
+            found.append((p, None))
+    return tuple(found)
+
+
+@lru_cache(maxsize=1)
 def project_version() -> str:
     """This package's version, with the git commit (and ``+dirty`` for uncommitted
-    changes) when it runs from a git checkout."""
+    changes) when it runs from a git checkout; asked once per process (three git calls)."""
     import subprocess
 
     try:
@@ -65,18 +79,12 @@ def provenance(system: System, argv: list[str]) -> dict:
         fmus.setdefault(str(inst.fmu), {"model": inst.md.modelName, "guid": inst.md.guid,
                                         "sha256": _sha256(inst.fmu), "content_sha256": archives.content_digest(inst.fmu),
                                         "code": isolation.code_digests(inst.fmu), "instances": []})["instances"].append(inst.name)
-    versions = {}
-    for p in PACKAGES:
-        try:
-            versions[p] = version(p)
-        except PackageNotFoundError:
-            versions[p] = None
     return {
         "scenario": {"file": str(system.file),  # a document from the Python API has no file
                      "sha256": _sha256(system.file) if system.file.is_file() else None},
         "fmus": list(fmus.values()),
         "project": project_version(),
-        "packages": versions,
+        "packages": dict(_versions()),
         "c_compiler": _compiler(),
         "python": sys.version,
         "platform": platform.platform(),

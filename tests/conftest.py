@@ -1,17 +1,54 @@
 """Shared fixtures: the project's FMUs, built once per test session."""
 from __future__ import annotations
 
+import os
+import shutil
+import sys
 import tempfile
 from pathlib import Path
 
 import pytest
 from fmpy import extract, read_model_description
 
-from orchestrator import build
+from orchestrator import build, cache
 from orchestrator.slave import Slave
 
 PROJECT = Path(__file__).resolve().parent.parent
 SCENARIOS = PROJECT / "scenarios"
+
+
+_EXIT_STATUS = 0
+#: The session's own build cache, when ``$TELEOP_COSIM_CACHE`` does not name one.
+_OWN_CACHE: str | None = None
+
+
+def pytest_configure(config) -> None:
+    """Build into a cache of the session's own unless ``$TELEOP_COSIM_CACHE`` names one
+    (set it to keep the builds from one session to the next): the suite writes nothing
+    outside temporary folders, the user's cache included. The variable is inherited by
+    every command the tests run."""
+    global _OWN_CACHE
+    if not os.environ.get(cache.VARIABLE):
+        _OWN_CACHE = tempfile.mkdtemp(prefix="teleop-cosim-tests-")
+        os.environ[cache.VARIABLE] = _OWN_CACHE
+
+
+def pytest_sessionfinish(session, exitstatus) -> None:
+    global _EXIT_STATUS
+    _EXIT_STATUS = int(exitstatus)
+    if _OWN_CACHE:
+        shutil.rmtree(_OWN_CACHE, ignore_errors=True)
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config) -> None:
+    """Leave without finalizing the interpreter, with pytest's exit status. The suite
+    loads pythonfmu FMUs into this process, and pythonfmu 0.7.0 can corrupt its heap at
+    interpreter exit ("corrupted double-linked list", exit 134, after every test has
+    passed; FMI-NOTES): the results are all reported by now, so nothing is lost."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(_EXIT_STATUS)
 
 
 @pytest.fixture(scope="session")
