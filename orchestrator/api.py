@@ -54,8 +54,16 @@ class Result:
         return df
 
 
+def _supported() -> None:
+    """Refuse a platform the project does not run on, as the command does."""
+    why = build.unsupported_platform()
+    if why:
+        raise RuntimeError(why)
+
+
 def _system(scenario: str | Path | Mapping, stop: float | None, step: float | None,
             parameters: Mapping[str, Any] | None, record: Sequence[str] | None) -> System:
+    _supported()
     if isinstance(scenario, Mapping):
         file, doc = Path.cwd() / "scenario.json", copy.deepcopy(dict(scenario))
     else:
@@ -114,6 +122,7 @@ def compare(study: str | Path, *, jobs: int = 1, scheduler: str | None = None, s
     from .runner import results_folder
     from .study import load_study, run_study, write_tables
 
+    _supported()
     study_ = load_study(resolve(Path(study)))
     folder = Path(out) if out is not None else results_folder(study_.file)
     results = run_study(study_, folder, jobs, {"stop": stop, "step": step}, loop=loop, scheduler=scheduler)

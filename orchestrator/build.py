@@ -12,6 +12,7 @@ when the one for its sources is missing. Each build runs in a fresh interpreter 
 from __future__ import annotations
 
 import hashlib
+import os
 import subprocess
 import sys
 import tempfile
@@ -56,6 +57,15 @@ def seed_rule(model: str):
     if model in ("DelayChannel", "DelayChannelC"):
         from teleopmodels.network import seed_reaches
         return seed_reaches
+    return None
+
+
+def unsupported_platform(os_name: str = os.name) -> str | None:
+    """Why this platform cannot run the project (None: it can). The FMUs are built for
+    the host with POSIX tools (a ``cc``, shared objects), so Windows is refused."""
+    if os_name == "nt":
+        return ("teleop-cosim runs on Linux and other POSIX systems: its FMUs and native loop are built for the "
+                "host with a POSIX C toolchain, and Windows is not supported")
     return None
 
 

@@ -255,17 +255,8 @@ def _log_level(args: argparse.Namespace) -> int:
     return {0: logging.WARNING, 1: logging.INFO}.get(args.verbose, logging.DEBUG)
 
 
-def unsupported_platform(os_name: str = os.name) -> str | None:
-    """Why this platform cannot run the project (None: it can). The FMUs are built for
-    the host with POSIX tools (a ``cc``, shared objects), so Windows is refused."""
-    if os_name == "nt":
-        return ("teleop-cosim runs on Linux and other POSIX systems: its FMUs and native loop are built for the "
-                "host with a POSIX C toolchain, and Windows is not supported")
-    return None
-
-
 def main(argv: list[str] | None = None) -> int:
-    why = unsupported_platform()
+    why = build.unsupported_platform()
     if why:
         print(f"error: {why}", file=sys.stderr)
         return 2

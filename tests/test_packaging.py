@@ -93,8 +93,17 @@ def test_the_cache_option_names_the_folder(tmp_path):
     assert [p.name for p in (tmp_path / "c" / "fmus").glob("*/*.fmu")] == ["OperatorC.fmu"]
 
 
-def test_windows_is_refused_with_one_clear_line():
-    from orchestrator.cli import unsupported_platform
+def test_windows_is_refused_with_one_clear_line(monkeypatch):
+    import orchestrator
+    from orchestrator import build
 
-    assert unsupported_platform("posix") is None
-    assert "Windows is not supported" in unsupported_platform("nt")
+    assert build.unsupported_platform("posix") is None
+    why = build.unsupported_platform("nt")
+    assert "Windows is not supported" in why
+    monkeypatch.setattr(build, "unsupported_platform", lambda: why)  # the command and the API ask the same rule
+    from orchestrator.cli import main
+    assert main(["--version"]) == 2
+    for call in (lambda: orchestrator.run("paper"), lambda: orchestrator.compare("loss.json"),
+                 lambda: orchestrator.Simulation("paper")):
+        with pytest.raises(RuntimeError, match="Windows is not supported"):
+            call()
