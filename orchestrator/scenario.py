@@ -319,10 +319,19 @@ def read_json(file: Path) -> dict:
 
 def parse_json(file: Path, where: str, text: str) -> dict:
     """Parse the JSON object ``text`` found at ``where`` in ``file``; anything else
-    (not JSON, NaN or Infinity, nested too deeply, not an object) is a
-    :class:`ScenarioError` naming both."""
+    (not JSON, NaN or Infinity, a key given twice in one object, nested too deeply, not
+    an object) is a :class:`ScenarioError` naming both."""
+    repeated: dict[int, str] = {}  # id of an object -> the first key it repeats
+
+    def pairs(items: list) -> dict:
+        obj: dict = {}
+        for key, value in items:
+            if key in obj and id(obj) not in repeated:
+                repeated[id(obj)] = key
+            obj[key] = value
+        return obj
     try:
-        doc = json.loads(text, parse_constant=_no_constant)
+        doc = json.loads(text, parse_constant=_no_constant, object_pairs_hook=pairs)
     except json.JSONDecodeError as exc:
         raise ScenarioError(file, where, f"not valid JSON: {exc.msg} at line {exc.lineno}, column {exc.colno}") from None
     except ValueError as exc:  # NaN or Infinity
@@ -331,7 +340,28 @@ def parse_json(file: Path, where: str, text: str) -> dict:
         raise ScenarioError(file, where, "nested too deeply") from None
     if not isinstance(doc, dict):
         raise ScenarioError(file, where, "must be a JSON object")
+    if repeated:
+        path, key = _repeated_key(doc, where, repeated)
+        raise ScenarioError(file, path, f"the key '{key}' is given twice: JSON would keep only the last")
     return doc
+
+
+def _repeated_key(node, path: str, repeated: dict[int, str]) -> tuple[str, str] | None:
+    """The JSON path of the first object (in document order) that repeats a key, and the key."""
+    if isinstance(node, dict):
+        if id(node) in repeated:
+            return path, repeated[id(node)]
+        children = ((f"{path}.{k}" if re.fullmatch(r"[A-Za-z_]\w*", k) else f"{path}['{k}']", v)
+                    for k, v in node.items())
+    elif isinstance(node, list):
+        children = ((f"{path}[{i}]", v) for i, v in enumerate(node))
+    else:
+        return None
+    for child_path, child in children:
+        found = _repeated_key(child, child_path, repeated)
+        if found:
+            return found
+    return None
 
 
 def _no_constant(name: str):
@@ -349,13 +379,23 @@ def _rules(schema: str) -> dict:
     return rules
 
 
+#: JSON Schema's draft 2020-12 with a strict "integer": 2.0 is a number with a zero
+#: fraction, which the draft counts as an integer; a count or a seed given as 2.0 is
+#: a mistake (a float where the code needs an int), so it is refused here.
+_Validator = jsonschema.validators.extend(
+    jsonschema.Draft202012Validator,
+    type_checker=jsonschema.Draft202012Validator.TYPE_CHECKER.redefine(
+        "integer", lambda _, value: isinstance(value, int) and not isinstance(value, bool)))
+
+
 def check_schema(file: Path, doc: dict, schema: str) -> None:
     """Raise a :class:`ScenarioError` at the first place ``doc`` breaks the package's
     JSON schema file ``schema``."""
     rules = _rules(schema)
-    errors = sorted(jsonschema.Draft202012Validator(rules).iter_errors(doc), key=lambda e: list(e.path))
-    if errors:
-        raise ScenarioError(file, errors[0].json_path, errors[0].message)
+    # the error jsonschema ranks most relevant: inside a oneOf, the branch that came closest
+    error = jsonschema.exceptions.best_match(_Validator(rules).iter_errors(doc))
+    if error is not None:
+        raise ScenarioError(file, error.json_path, error.message)
 
 
 def load(file: Path | str, resolve_model: Callable[[str], Path | None]) -> System:

@@ -38,7 +38,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from . import build, engine, enumerations, loops, sweep, tasks
+from . import build, engine, enumerations, loops, names, sweep, tasks
 from .scenario import ScenarioError, System, check_schema, from_document, read_json
 from .tasks import SERIES, Task, run_task
 
@@ -124,6 +124,9 @@ def read_study(file: Path | str) -> Study:
     base, base_doc = _base_document(file, doc, doc["base"], "$.base")
     variants = {}
     for name, spec in doc.get("variants", {}).items():
+        why = names.problem(name, (DATASET,))
+        if why:
+            raise ScenarioError(file, f"$.variants.{name}", f"the variant name '{name}' {why}")
         own, start = _base_document(file, doc, spec["base"], f"$.variants.{name}.base") if "base" in spec \
             else (None, base_doc)
         variants[name] = Variant(name, spec.get("label", name), _apply(file, start, name, spec),
@@ -131,6 +134,9 @@ def read_study(file: Path | str) -> Study:
     expanded = sweep.expand(file, base_doc, doc.get("sweep", []), lambda: _seed_parameters(base, base_doc))
     stand_ins = _unreached_seeds(expanded)
     for v in expanded:
+        why = names.problem(v.name, (DATASET,))
+        if why:
+            raise ScenarioError(file, "$.sweep", f"the sweep makes a variant named '{v.name}', which {why}")
         if v.name in variants:
             raise ScenarioError(file, "$.sweep", f"the sweep makes a variant '{v.name}' that already exists")
         if v.name in stand_ins:

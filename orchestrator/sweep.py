@@ -49,6 +49,9 @@ import numpy as np
 
 from .scenario import ScenarioError
 
+#: The most variants a sweep makes (each is a scenario document in memory, then a run).
+MOST_VARIANTS = 10_000
+
 #: The swept column of a seeds factor (statistics group the variants that differ only there).
 SEED = "seed"
 
@@ -266,6 +269,9 @@ def expand(file: Path, base: dict, factors: list[dict], seed_targets: Callable[[
             per_factor.append(_seeds(file, where, base, spec, seed_targets))
         else:
             per_factor.append(_dimension(file, where, base, spec))
+    count = math.prod(len(levels) for levels in per_factor)
+    if count > MOST_VARIANTS:  # refused before a single document is copied
+        raise ScenarioError(file, "$.sweep", f"makes {count:,} variants; a sweep makes at most {MOST_VARIANTS:,}")
     variants = []
     for combo in _product(per_factor):
         doc = copy.deepcopy(base)
