@@ -116,26 +116,30 @@ def fmu_path(model: str) -> Path:
 
 
 def is_stale(model: str) -> bool:
-    """Whether the FMU of ``model``'s current sources is missing."""
-    return not fmu_path(model).is_file()
+    """Whether the FMU of ``model``'s current sources is missing, or is not the file
+    that was built there (:func:`.cache.verified`: then it is removed)."""
+    path = fmu_path(model)
+    cache.private(path.parent)
+    return not cache.verified(path)
 
 
 def build(model: str) -> Path:
-    """Build one FMU (a pythonfmu one in a subprocess) into the cache."""
+    """Build one FMU (a pythonfmu one in a subprocess) into the cache, and record its digest."""
     out = fmu_path(model)
-    out.parent.mkdir(parents=True, exist_ok=True)
+    cache.private(out.parent)
     if is_c_model(model):
         from .packaging import CompileError, package_c
         try:
             package_c(SOURCES / MODELS[model], out)
         except CompileError as exc:
             raise BuildError(f"building {model} from fmus/{MODELS[model]} failed:\n{exc}") from None
-        return out
-    with tempfile.TemporaryDirectory(prefix="teleop_build_") as cwd:  # nothing lands where we were started
-        proc = subprocess.run([sys.executable, "-m", "orchestrator.packaging", str(SOURCES / MODELS[model]), str(out),
-                               str(models_package())], cwd=cwd, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise BuildError(f"building {model} from fmus/{MODELS[model]} failed:\n{proc.stdout}{proc.stderr}")
+    else:
+        with tempfile.TemporaryDirectory(prefix="teleop_build_") as cwd:  # nothing lands where we were started
+            proc = subprocess.run([sys.executable, "-m", "orchestrator.packaging", str(SOURCES / MODELS[model]),
+                                   str(out), str(models_package())], cwd=cwd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise BuildError(f"building {model} from fmus/{MODELS[model]} failed:\n{proc.stdout}{proc.stderr}")
+    cache.record(out)
     return out
 
 

@@ -314,7 +314,7 @@ def _command(args: argparse.Namespace, console: Console) -> int:
     except RunInterrupted as exc:
         console.print(f"[red]{escape(str(exc))}[/red]; the results of the steps so far are in the results folder", highlight=False)
         return 128 + (exc.signal or signal.SIGINT)  # the shell's convention: 130 for SIGINT, 143 for SIGTERM
-    except FolderInUse as exc:
+    except (FolderInUse, cache.CacheError) as exc:
         console.print(f"[red]error:[/red] {escape(str(exc))}", highlight=False)
         return 1
     except (SlaveError, BuildError, BenchError, StudyFailed) as exc:

@@ -23,6 +23,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from . import cache
 from .analysis.metrics import JOINTS, SIDES
 from .files import write_atomically
 from .scenario import from_document, with_overrides
@@ -69,13 +70,14 @@ def packed_name(path: Path, sha256: str) -> str:
 
 
 def _worker_fmus(fmus: Mapping[str, bytes]) -> Path:
-    """The folder of task FMUs, each written once (atomically; names hold the content
-    digest, so the workers of one machine share it)."""
-    folder = Path(tempfile.gettempdir()) / "teleop_task_fmus"
-    folder.mkdir(exist_ok=True)
+    """The folder of task FMUs, in this user's cache (:func:`.cache.private`), each
+    written atomically unless a file of its name already holds exactly its bytes (names
+    hold the content digest, so the tasks of one machine share them; a file of that name
+    with other bytes, planted or cut short, is replaced)."""
+    folder = cache.private(cache.root() / "tasks")
     for name, data in fmus.items():
         path = folder / name
-        if not path.is_file():
+        if not (path.is_file() and path.stat().st_size == len(data) and path.read_bytes() == data):
             write_atomically(path, data)
     return folder
 

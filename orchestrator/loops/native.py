@@ -73,8 +73,8 @@ def _library() -> ctypes.CDLL:
     from ..packaging import compile_shared
 
     path = library_path()
-    if not path.is_file():
-        _folder().mkdir(parents=True, exist_ok=True)
+    cache.private(path.parent)
+    if not cache.verified(path):
         fd, tmp = tempfile.mkstemp(prefix=".teleop_loop_", suffix=".so", dir=_folder())
         os.close(fd)
         try:
@@ -82,6 +82,7 @@ def _library() -> ctypes.CDLL:
             os.replace(tmp, path)
         finally:
             Path(tmp).unlink(missing_ok=True)
+        cache.record(path)
     lib = ctypes.CDLL(str(path))
     lib.teleop_steps.argtypes = [ctypes.POINTER(_Loop), ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int64,
                                  ctypes.c_double, ctypes.POINTER(ctypes.c_int64)]

@@ -1,0 +1,120 @@
+"""Hardening, round two: what a study and the caches accept. Names that become paths,
+sizes, strict JSON input, and code in the caches that nobody here built."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from conftest import SCENARIOS
+from orchestrator import build, cache, names, tasks
+from orchestrator.loops import native
+from orchestrator.scenario import ScenarioError, read_json
+from orchestrator.study import load_study, read_study
+from orchestrator.sweep import MOST_VARIANTS
+
+BASE = str(SCENARIOS / "jitter.json")
+
+
+def _study(tmp_path: Path, doc: dict | str) -> Path:
+    file = tmp_path / "study.json"
+    file.write_text(doc if isinstance(doc, str) else json.dumps(doc))
+    return file
+
+
+@pytest.mark.parametrize("level", ["..", ".", ".hidden", "timeseries", "comparison.csv", "paired.md",
+                                   "figure.png", "a/b", "x" * (names.LONGEST + 1)])
+def test_a_sweep_level_that_would_be_no_folder_of_its_own_is_refused_before_anything_runs(tmp_path, level):
+    file = _study(tmp_path, {"base": BASE, "sweep": [
+        {"name": "loss", "set": ["channel_*.loss_rate"], "values": [0.0, 0.1], "names": ["l0", level]}]})
+    with pytest.raises(ScenarioError) as err:
+        read_study(file)  # no FMU built, nothing run
+    assert err.value.path.startswith("$.sweep") and level[:20] in err.value.message
+    assert not (tmp_path / "results").exists()
+
+
+@pytest.mark.parametrize("name", ["timeseries", "comparison.parquet", ".x"])
+def test_a_hand_written_variant_name_follows_the_same_rule(tmp_path, name):
+    file = _study(tmp_path, {"base": BASE, "variants": {name: {}}})
+    with pytest.raises(ScenarioError) as err:
+        read_study(file)
+    assert err.value.path.startswith("$.variants") and name in err.value.message
+
+
+def test_the_names_a_study_makes_from_values_pass(tmp_path):
+    study = read_study(SCENARIOS / "network_sweep.json")  # levels like j2.5 and 0.05 joined with _
+    assert all(names.problem(v) is None for v in study.variants)
+
+
+def test_an_astronomically_large_sweep_is_refused_at_once(tmp_path):
+    factors = [{"name": f"f{i}", "set": ["channel_ms.loss_rate"], "values": [0.0, 0.1, 0.2, 0.3, 0.4, 0.5]}
+               for i in range(40)]  # 6^40 variants
+    with pytest.raises(ScenarioError) as err:
+        read_study(_study(tmp_path, {"base": BASE, "sweep": factors}))
+    assert err.value.path == "$.sweep" and f"at most {MOST_VARIANTS:,}" in err.value.message
+
+
+@pytest.mark.parametrize("field, value", [("seeds", 2.0), ("base", 1.0)])
+def test_a_float_where_an_integer_belongs_is_refused_naming_the_path(tmp_path, field, value):
+    factor = {"seeds": 2, "base": 1, field: value}
+    with pytest.raises(ScenarioError) as err:
+        read_study(_study(tmp_path, {"base": BASE, "sweep": [factor]}))
+    assert err.value.path == f"$.sweep[0].{field}" and str(value) in err.value.message
+
+
+def test_a_key_given_twice_is_refused_naming_the_object(tmp_path):
+    text = '{"base": "%s", "sweep": [{"name": "l", "set": ["channel_ms.loss_rate"], "values": [0.1], ' \
+           '"values": [0.2]}]}' % BASE
+    with pytest.raises(ScenarioError) as err:
+        read_study(_study(tmp_path, text))
+    assert err.value.path == "$.sweep[0]" and "the key 'values' is given twice" in err.value.message
+    scenario = tmp_path / "s.json"
+    scenario.write_text('{"instances": {"a": {"fmu": "Operator", "parameters": {"amp[1]": 1, "amp[1]": 2}}}}')
+    with pytest.raises(ScenarioError) as err:
+        read_json(scenario)
+    assert err.value.path == "$.instances.a.parameters" and "'amp[1]'" in err.value.message
+
+
+def test_a_planted_fmu_in_the_cache_is_refused_and_built_again(fmus):
+    path = build.fmu_path("OperatorC")
+    genuine = path.read_bytes()
+    path.write_bytes(fmus["EnvironmentC"].read_bytes())  # another FMU under the genuine name
+    assert build.is_stale("OperatorC")  # not the file that was built: removed
+    build.ensure_built(["OperatorC"])
+    assert path.read_bytes() != fmus["EnvironmentC"].read_bytes() and len(path.read_bytes()) == len(genuine)
+
+
+def test_a_planted_native_library_is_refused_and_built_again(tmp_path):
+    # in a process of its own: this one has the genuine library loaded
+    code = ("import os, sys; from orchestrator.loops import native; path = native.ensure_built(); "
+            "planted = path.with_name('planted'); planted.write_bytes(b'not a loop'); os.replace(planted, path); "
+            "native._library.cache_clear(); why = native.unavailable(); "
+            "sys.exit(f'not loaded: {why}' if why else 0 if b'not a loop' not in path.read_bytes() else 'planted kept')")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "is not the file that was built" in proc.stderr  # and it says so
+
+
+def test_a_cache_folder_others_can_write_is_not_used(tmp_path, monkeypatch):
+    open_folder = tmp_path / "shared"
+    open_folder.mkdir()
+    open_folder.chmod(0o777)
+    monkeypatch.setenv(cache.VARIABLE, str(open_folder))
+    with pytest.raises(cache.CacheError, match="writable by others"):
+        build.resolve_model("OperatorC")
+    proc = subprocess.run([sys.executable, "-m", "orchestrator", "build", "OperatorC"], capture_output=True, text=True,
+                          cwd=tmp_path, timeout=300)
+    assert proc.returncode == 1 and "is writable by others (mode 777)" in proc.stderr and "Traceback" not in proc.stderr
+    assert not any(open_folder.iterdir())  # nothing built into it
+
+
+def test_a_task_fmu_already_on_a_worker_is_used_only_if_its_bytes_are_the_tasks(tmp_path):
+    data = b"the genuine FMU"
+    name = tasks.packed_name(Path("X.fmu"), tasks.digest(data))
+    folder = tasks._worker_fmus({name: data})
+    (folder / name).write_bytes(b"planted")
+    assert (tasks._worker_fmus({name: data}) / name).read_bytes() == data
+    assert folder.stat().st_mode & 0o077 == 0 and folder.is_relative_to(cache.root())
