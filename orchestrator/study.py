@@ -376,7 +376,7 @@ def run_study(study: Study, out: Path, jobs: int, overrides: Mapping[str, Any] |
                 report(engine.Progress(done, 1, failed, total))
             keep(run_task(task))
     elif todo:
-        with engine.Engine(jobs, scheduler) as eng:
+        with engine.Engine(min(jobs, len(todo)), scheduler) as eng:  # no idle workers started
             for r in eng.run(todo, report and (lambda p: report(engine.Progress(done, p.running, failed, total,
                                                                                 p.dashboard)))):
                 keep(r)

@@ -49,6 +49,8 @@ import numpy as np
 
 from .scenario import ScenarioError
 
+#: The largest seed a seeds factor takes (the tables hold seeds as 64-bit integers).
+LARGEST_SEED = 2**63 - 1
 #: The most variants a sweep makes (each is a scenario document in memory, then a run).
 MOST_VARIANTS = 10_000
 
@@ -201,6 +203,10 @@ def _samples(file: Path, where: str, base: dict, spec: dict) -> list[Level]:
         u = qmc.LatinHypercube(d=len(dists), seed=np.random.default_rng(seed)).random(n)
     else:
         u = np.random.default_rng(seed).random((n, len(dists)))
+    for pattern in dists:
+        if "." not in pattern:  # a number drawn in place of an instance
+            _fail(file, f"{where}.distributions", f"'{pattern}' names a whole instance: a sample sets "
+                                                  "instance.parameter or experiment.entry")
     drawn = {pattern: _inverse(file, f"{where}.distributions.{pattern}", d, u[:, j])
              for j, (pattern, d) in enumerate(dists.items())}
     digits = len(str(n - 1))
@@ -220,7 +226,14 @@ def stream_seed(seed: int, k: int) -> int:
 def _seeds(file: Path, where: str, base: dict, spec: dict, seed_targets: Callable[[], list[str]]) -> list[Level]:
     given = spec["seeds"]
     seeds = list(range(spec.get("base", 0), spec.get("base", 0) + given)) if isinstance(given, int) else given
+    if max(seeds) > LARGEST_SEED:  # the tables hold the seed column as int64
+        _fail(file, f"{where}.{'base' if isinstance(given, int) else 'seeds'}",
+              f"seed {max(seeds)} is beyond 2^63 - 1, the largest the tables hold")
     if "set" in spec:
+        for p in spec["set"]:
+            head, dot, _ = p.partition(".")
+            if not dot or head == "experiment":
+                _fail(file, f"{where}.set", f"'{p}' is no instance parameter: a seed sets instance.parameter")
         targets = [t for p in spec["set"] for t in _targets(file, f"{where}.set", base, p)]
     else:
         targets = seed_targets()

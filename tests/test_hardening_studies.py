@@ -118,3 +118,42 @@ def test_a_task_fmu_already_on_a_worker_is_used_only_if_its_bytes_are_the_tasks(
     (folder / name).write_bytes(b"planted")
     assert (tasks._worker_fmus({name: data}) / name).read_bytes() == data
     assert folder.stat().st_mode & 0o077 == 0 and folder.is_relative_to(cache.root())
+
+
+@pytest.mark.parametrize("factor, path", [
+    ({"seeds": [1, 2**63]}, "$.sweep[0].seeds"),
+    ({"seeds": 2, "base": 2**63 - 1}, "$.sweep[0].base"),
+    ({"seeds": 2, "set": ["channel_ms"]}, "$.sweep[0].set"),
+    ({"name": "s", "samples": 2, "distributions": {"channel_ms": {"uniform": [0.0, 1.0]}}},
+     "$.sweep[0].distributions"),
+], ids=["seed beyond 64 bits", "base beyond 64 bits", "seed on an instance", "sample on an instance"])
+def test_seeds_and_samples_out_of_reach_are_refused_naming_the_path(tmp_path, factor, path):
+    with pytest.raises(ScenarioError) as err:
+        read_study(_study(tmp_path, {"base": BASE, "sweep": [factor]}))
+    assert err.value.path == path
+
+
+def test_a_study_starts_no_more_workers_than_it_has_variants_to_run(tmp_path, monkeypatch, fmus):
+    from orchestrator import engine
+    from orchestrator.study import run_study
+
+    started = []
+
+    class Inline:  # stands for the Dask engine: records its size, runs the tasks here
+        def __init__(self, jobs, scheduler=None):
+            started.append(jobs)
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def run(self, todo, report=None):
+            return [tasks.run_task(t) for t in todo]
+
+    monkeypatch.setattr(engine, "Engine", Inline)
+    file = _study(tmp_path, {"base": BASE, "experiment": {"stop": 0.05},
+                             "sweep": [{"name": "loss", "set": ["channel_*.loss_rate"], "values": [0.0, 0.1]}]})
+    results = run_study(load_study(file), tmp_path / "out", 8, {})
+    assert started == [2] and all(r.error is None for r in results.values())
