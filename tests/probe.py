@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import shutil
 from pathlib import Path
+from xml.sax.saxutils import quoteattr
 
 from orchestrator.packaging import package_c
 
@@ -38,11 +39,13 @@ VARIABLES = [
 
 
 def model_description(identifier: str, variable_step: bool = True, step_size: float | None = None,
-                      once_per_process: bool = False, needs_tool: bool = False) -> str:
-    """The modelDescription.xml of a probe with the given capability flags."""
+                      once_per_process: bool = False, needs_tool: bool = False, aliases: tuple[str, ...] = ()) -> str:
+    """The modelDescription.xml of a probe with the given capability flags; ``aliases``
+    are further names of the output ``y_real`` (any characters FMI allows)."""
     rows, outputs, inputs = [], [], []
-    for index, (name, kind, vr, causality, variability, initial, start) in enumerate(VARIABLES, start=1):
-        attrs = f'name="{name}" valueReference="{vr}" causality="{causality}" variability="{variability}"'
+    extra = [(name, "Real", 2, "output", "continuous", None, None) for name in aliases]
+    for index, (name, kind, vr, causality, variability, initial, start) in enumerate(VARIABLES + extra, start=1):
+        attrs = f'name={quoteattr(name)} valueReference="{vr}" causality="{causality}" variability="{variability}"'
         if initial:
             attrs += f' initial="{initial}"'
         type_attrs = f' start="{start}"' if start is not None else ""

@@ -250,3 +250,21 @@ def test_a_connected_input_takes_no_start_value_and_strings_are_not_recorded(tmp
     file.write_text(json.dumps(doc))
     code, err = _run(file, tmp_path / "out")
     assert code == 2 and "'a.label' matches only String outputs (a.label), which are not recorded" in err, err
+
+
+def test_names_with_commas_and_quotes_read_back_whole_in_every_format(tmp_path):
+    odd = ('y,"real"', 'der(y, "x")')
+    fmu = build_probe(tmp_path, "OddNamesProbe", aliases=odd)
+    file = _scenario(tmp_path, {"a": {"fmu": str(fmu), "parameters": {"u": 1.5}}})
+    code, err = _run(file, tmp_path / "out")
+    assert code == 0, err
+    import csv
+    with open(tmp_path / "out" / "timeseries.csv", newline="") as f:
+        rows = list(csv.reader(f))
+    header = rows[0]
+    assert {f"a.{n}" for n in odd} <= set(header) and len(header) == len(set(header))
+    for name in odd:  # an alias of y_real: the same column, under the name read back whole
+        assert [r[header.index(f"a.{name}")] for r in rows[1:]] == [r[header.index("a.y_real")] for r in rows[1:]]
+    table = pq.read_table(tmp_path / "out" / "timeseries.parquet")
+    assert {f"a.{n}" for n in odd} <= set(table.column_names)
+    assert loadmat(str(tmp_path / "out" / "timeseries.mat"))["signals"].dtype.names  # the MAT file reads back

@@ -19,6 +19,7 @@ the signal is the side's plant's ``q[joint]`` and the delays the two channels'
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 from pathlib import Path
 
@@ -87,8 +88,8 @@ def main(argv: list[str] | None = None) -> None:
     run = json.loads((args.timeseries.parent / "run.json").read_text())
     scenario = json.loads(Path(run["scenario"]["file"]).read_text())
     an = scenario["analysis"]
-    with open(args.timeseries) as f:
-        names = f.readline().strip().split(",")
+    with open(args.timeseries, newline="") as f:
+        names = next(csv.reader(f))  # quoted names (commas, quotes) read back whole
     data = np.loadtxt(args.timeseries, delimiter=",", skiprows=1)
     col = {n: data[:, i] for i, n in enumerate(names)}
     t = col["time"]

@@ -20,6 +20,15 @@ from ..files import GrowingFile
 from . import Column
 
 
+def header_field(name: str) -> str:
+    """``name`` as a CSV field (RFC 4180, as Python's csv module writes it): quoted, its
+    quotes doubled, when it holds a comma, a quote or a line break. FMI names may hold
+    any of them (``der(x,"y")``); a plain name stays as it is."""
+    if any(c in name for c in ',"\r\n'):
+        return '"' + name.replace('"', '""') + '"'
+    return name
+
+
 class CsvWriter:
     format = "csv"
     file_name = "timeseries.csv"
@@ -34,7 +43,7 @@ class CsvWriter:
     def open(self, columns: Sequence[Column], metadata: Mapping[str, str]) -> None:
         self._whole = [j + 1 for j, c in enumerate(columns) if c.type != "Real"]
         self._file = GrowingFile(self.path)
-        self._file.append((",".join(["time"] + [c.name for c in columns]) + "\n").encode())
+        self._file.append((",".join(header_field(n) for n in ["time"] + [c.name for c in columns]) + "\n").encode())
 
     def write(self, ticks: np.ndarray, values: np.ndarray) -> None:
         rows = np.column_stack([to_seconds(ticks), values]).tolist()
