@@ -3,6 +3,8 @@ export-ssp, export-container, make-trace, build, bench."""
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import logging
 import os
 import signal
@@ -12,7 +14,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.markup import escape
 
-from . import build, cache, container, coupling, loops, provenance, ssp, writers
+from . import build, cache, container, coupling, loops, provenance, ssp, supervisor, writers
 from .algorithm import RunInterrupted
 from .analysis import comparison
 from .analysis.summary import console_for_output
@@ -255,7 +257,27 @@ def _log_level(args: argparse.Namespace) -> int:
     return {0: logging.WARNING, 1: logging.INFO}.get(args.verbose, logging.DEBUG)
 
 
+def command(argv: list[str] | None = None) -> int:
+    """The console entry point (``teleop-cosim``, ``python -m orchestrator``): ``run`` is
+    supervised, run in a watched child process (:mod:`.supervisor`) so that a run whose
+    process crashes, hangs or exits is still reported; every other command, and the
+    child itself, is :func:`main`."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if os.environ.get(supervisor.CHILD) or build.unsupported_platform():
+        return main(argv)
+    try:
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            args = _parser().parse_args(argv)  # what main will parse (its errors are main's to print)
+        if args.command != "run":
+            return main(argv)
+        out = _out_folder(args.out, args.scenario)
+    except (SystemExit, ScenarioError, OSError):
+        return main(argv)
+    return supervisor.supervise(argv, out)
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run the command ``argv`` here, in this process; its exit status."""
     why = build.unsupported_platform()
     if why:
         print(f"error: {why}", file=sys.stderr)

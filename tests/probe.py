@@ -21,6 +21,8 @@ VARIABLES = [
     ("tolerance_used", "Real", 5, "output", "discrete", None, None),
     ("step_seen", "Real", 6, "output", "discrete", None, None),
     ("fixed_step", "Real", 7, "parameter", "fixed", "exact", "0.0"),
+    ("fault_time", "Real", 8, "parameter", "fixed", "exact", "0.0"),
+    ("fault", "Integer", 7, "parameter", "fixed", "exact", "0"),
     ("offset", "Integer", 0, "parameter", "fixed", "exact", "1"),
     ("k_in", "Integer", 1, "input", "discrete", None, "0"),
     ("y_int", "Integer", 2, "output", "discrete", None, None),

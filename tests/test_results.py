@@ -219,8 +219,8 @@ def test_a_killed_run_leaves_the_rows_up_to_its_last_flush(tmp_path, complete_cs
 
 
 def test_an_ssp_run_stopped_by_sigterm_leaves_no_temporary_folder(tmp_path, fmus):
-    """The archive is unpacked into /tmp/teleop_ssp_*, the FMUs into /tmp/teleop_run_*:
-    both are gone after SIGTERM."""
+    """The archive is unpacked into teleop_ssp_*, the FMUs into teleop_run_* (inside the
+    supervised child's own temporary folder): all are gone after SIGTERM."""
     from orchestrator import ssp
     archive = ssp.export(load_system(PAPER), tmp_path / "paper.ssp")
     out, tmp = tmp_path / "out", tmp_path / "tmp"
@@ -231,7 +231,7 @@ def test_an_ssp_run_stopped_by_sigterm_leaves_no_temporary_folder(tmp_path, fmus
     deadline, csv = time.monotonic() + 120, out / "timeseries.csv"
     while time.monotonic() < deadline and proc.poll() is None and not (csv.is_file() and csv.stat().st_size > 1e5):
         time.sleep(0.05)
-    names = [p.name for p in tmp.iterdir()]
+    names = [p.name for p in tmp.rglob("teleop_*")]  # the supervised run's child makes its folders in its own
     assert any(n.startswith("teleop_ssp_") for n in names) and any(n.startswith("teleop_run_") for n in names)
     proc.send_signal(signal.SIGTERM)
     _, stderr = proc.communicate(timeout=60)

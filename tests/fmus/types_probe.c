@@ -13,16 +13,21 @@
    With end_time > 0, the step that would pass end_time returns fmi2Discard and the
    FMU reports fmi2Terminated, its last successful time end_time. With
    requires_tolerance, fmi2ExitInitializationMode fails when no tolerance was given.
-   With fixed_step > 0, a step of another size is an error. */
+   With fixed_step > 0, a step of another size is an error. With fault = 1, 2 or 3 the
+   first step that ends after fault_time segfaults, never returns, or calls exit(0):
+   a model that crashes, hangs or ends its host. */
 #include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "fmi2Functions.h"
 
-enum { R_GAIN, R_U, R_Y, R_H, R_END, R_TOL, R_STEP, R_FIXED, N_REAL };
-enum { I_OFFSET, I_K, I_Y, I_COUNT, I_CHOICE, I_E, I_YENUM, N_INT };
+enum { R_GAIN, R_U, R_Y, R_H, R_END, R_TOL, R_STEP, R_FIXED, R_FAULT_TIME, N_REAL };
+enum { I_OFFSET, I_K, I_Y, I_COUNT, I_CHOICE, I_E, I_YENUM, I_FAULT, N_INT };
+enum { FAULT_NONE, FAULT_SEGFAULT, FAULT_HANG, FAULT_EXIT };
 enum { B_INVERT, B_IN, B_Y, B_EVEN, B_REQUIRES, N_BOOL };
 enum { S_TAG, S_LABEL, N_STRING };
 
@@ -121,6 +126,11 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
         p->terminated = 1;
         p->time = p->r[R_END];
         return fmi2Discard;
+    }
+    if (p->i[I_FAULT] != FAULT_NONE && t + h > p->r[R_FAULT_TIME]) {
+        if (p->i[I_FAULT] == FAULT_SEGFAULT) raise(SIGSEGV);
+        if (p->i[I_FAULT] == FAULT_HANG) for (;;) pause();
+        if (p->i[I_FAULT] == FAULT_EXIT) exit(0);
     }
     p->time = t + h;
     p->r[R_STEP] = h;

@@ -1,0 +1,69 @@
+"""The supervised run: an FMU that segfaults, hangs in fmi2DoStep or calls exit(0) is
+reported by the command (exit status, one line, run.json), and the run's temporary
+folder is removed, whatever the child process did."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from conftest import PROJECT
+from probe import build_probe
+
+FAULTS = {"segfault": 1, "hang": 2, "exit": 3}
+
+
+@pytest.fixture(scope="module")
+def probe(tmp_path_factory):
+    return build_probe(tmp_path_factory.mktemp("faulty"), "FaultyProbe")
+
+
+def _command(tmp_path, probe, fault: str) -> tuple[list[str], dict, object]:
+    doc = {"instances": {"a": {"fmu": str(probe), "parameters": {"fault": FAULTS[fault], "fault_time": 0.5}}},
+           "connections": [], "experiment": {"stop": 2.0, "step": 0.001}}
+    (tmp_path / "s.json").write_text(json.dumps(doc))
+    (tmp_path / "tmp").mkdir()
+    env = {**os.environ, "TMPDIR": str(tmp_path / "tmp")}  # where the supervisor makes the child's folder
+    argv = [sys.executable, "-m", "orchestrator", "run", str(tmp_path / "s.json"), "--out", str(tmp_path / "out"),
+            "--quiet", "--no-figures"]
+    return argv, env, tmp_path / "out"
+
+
+@pytest.mark.parametrize("fault, cause", [("segfault", "the run's process died of SIGSEGV (an FMU crashed)"),
+                                          ("exit", "the run's process exited with code 0 before the run ended")])
+def test_a_run_whose_process_crashes_or_exits_is_reported_failed(tmp_path, probe, fault, cause):
+    argv, env, out = _command(tmp_path, probe, fault)
+    proc = subprocess.run(argv, env=env, cwd=PROJECT, capture_output=True, text=True, timeout=120)
+    err = " ".join(proc.stderr.split())
+    assert proc.returncode == 1 and cause in err, err
+    record = json.loads((out / "run.json").read_text())
+    assert record["status"] == "failed" and cause in record["error"]
+    assert record["exit"] == (-signal.SIGSEGV if fault == "segfault" else 0)
+    assert record["time_reached"] is None or 0.0 < record["time_reached"] <= 0.5
+    assert not list((tmp_path / "tmp").iterdir())  # the child's temporary folder, FMUs unpacked there, is gone
+
+
+def test_a_run_hung_in_an_fmu_ends_at_the_second_sigterm(tmp_path, probe):
+    argv, env, out = _command(tmp_path, probe, "hang")
+    proc = subprocess.Popen(argv, env=env, cwd=PROJECT, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:  # the run has begun (and soon hangs at t = 0.5 s)
+        if (out / "run.json").is_file():
+            break
+        time.sleep(0.1)
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGTERM)  # forwarded: the child cannot act on it inside fmi2DoStep
+    time.sleep(1.0)
+    assert proc.poll() is None
+    proc.send_signal(signal.SIGTERM)  # the second one ends it
+    _, stderr = proc.communicate(timeout=60)
+    err = " ".join(stderr.split())
+    assert proc.returncode == 143 and "killed (SIGKILL) after a second interrupt" in err, err
+    record = json.loads((out / "run.json").read_text())
+    assert record["status"] == "failed" and "an FMU did not return from its call" in record["error"]
+    assert not list((tmp_path / "tmp").iterdir())
