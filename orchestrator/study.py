@@ -39,6 +39,7 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from . import build, engine, enumerations, loops, names, sweep, tasks
+from .algorithm import RunInterrupted
 from .scenario import ScenarioError, System, check_schema, from_document, read_json
 from .tasks import SERIES, Task, run_task
 
@@ -374,7 +375,11 @@ def run_study(study: Study, out: Path, jobs: int, overrides: Mapping[str, Any] |
         for task in todo:
             if report:
                 report(engine.Progress(done, 1, failed, total))
-            keep(run_task(task))
+            r = run_task(task)
+            keep(r)
+            if r.signal:  # SIGINT or SIGTERM ended this variant: the study stops with it
+                raise RunInterrupted(f"the study was interrupted in variant {r.name}: {done - 1} of {total} variants "
+                                     "done before it are kept (and not run again); run it again to finish", r.signal)
     elif todo:
         with engine.Engine(min(jobs, len(todo)), scheduler) as eng:  # no idle workers started
             for r in eng.run(todo, report and (lambda p: report(engine.Progress(done, p.running, failed, total,

@@ -16,6 +16,7 @@ import copy
 import hashlib
 import json
 import shutil
+import signal as signal_module
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,6 +25,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from . import cache
+from .algorithm import RunInterrupted
 from .analysis.metrics import JOINTS, SIDES
 from .files import write_atomically
 from .scenario import from_document, with_overrides
@@ -51,13 +53,15 @@ class Task:
 @dataclass
 class TaskResult:
     """What a task gives back: its result files (name -> bytes), its metrics, the
-    series of its figures, or the error that stopped it."""
+    series of its figures, or the error that stopped it (``signal``: the number of the
+    signal that interrupted it, 0 if none)."""
 
     name: str
     files: dict[str, bytes] = field(default_factory=dict)
     metrics: dict | None = None
     series: dict[str, np.ndarray] | None = None
     error: str | None = None
+    signal: int = 0
 
 
 def digest(data: bytes) -> str:
@@ -111,6 +115,9 @@ def run_task(task: Task, fmus: Mapping[str, bytes] | None = None) -> TaskResult:
         t, data = table.table()
         series = {"time": t, **{f"{side}.{signal}[{j}]": data[:, k] for k, (side, signal, j) in enumerate(SERIES)}}
         return TaskResult(task.name, _files(work / "out"), metrics, series)
+    except RunInterrupted as exc:  # a signal: the caller decides whether the others go on
+        return TaskResult(task.name, _files(work / "out"), error=f"{type(exc).__name__}: {exc}",
+                          signal=exc.signal or signal_module.SIGINT)
     except Exception as exc:  # noqa: BLE001 - reported per variant; the others go on
         return TaskResult(task.name, _files(work / "out"), error=f"{type(exc).__name__}: {exc}")  # what it wrote
     finally:

@@ -67,3 +67,24 @@ def test_a_run_hung_in_an_fmu_ends_at_the_second_sigterm(tmp_path, probe):
     record = json.loads((out / "run.json").read_text())
     assert record["status"] == "failed" and "an FMU did not return from its call" in record["error"]
     assert not list((tmp_path / "tmp").iterdir())
+
+
+def test_sigterm_during_a_one_process_study_stops_the_study(tmp_path, fmus):
+    study = tmp_path / "study.json"
+    study.write_text(json.dumps({"base": str(PROJECT / "scenarios" / "paper_1ms.json"), "experiment": {"stop": 10.0},
+                                 "sweep": [{"name": "d", "set": ["channel_*.d0"], "values": [0.2, 0.21, 0.22],
+                                            "names": ["first", "second", "third"]}]}))
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "orchestrator", "compare", str(study), "--jobs", "1", "--out",
+                             str(out)], cwd=PROJECT, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and proc.poll() is None and not (out / "first" / "run.json").is_file():
+        time.sleep(0.1)
+    time.sleep(0.5)  # into the second variant
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=120)
+    err = " ".join(stderr.split())
+    assert proc.returncode == 143 and "the study was interrupted in variant second" in err, err
+    assert json.loads((out / "first" / "run.json").read_text())["status"] == "complete"
+    assert json.loads((out / "second" / "run.json").read_text())["status"] == "interrupted"
+    assert not (out / "third").exists()  # the study did not go on
