@@ -41,7 +41,7 @@ def test_the_wheel_holds_every_fmu_source_and_the_native_loop(tmp_path):
                    "orchestrator/analysis/metrics.py", "teleopmodels/traces/wan_30s.csv", "teleop_fmus/c/fmu_common.h"):
         assert needed in names
     entry = next(n for n in names if n.endswith("entry_points.txt"))
-    assert "teleop-cosim = orchestrator.cli:main" in zipfile.ZipFile(wheel).read(entry).decode()
+    assert "teleop-cosim = orchestrator.cli:command" in zipfile.ZipFile(wheel).read(entry).decode()  # supervised
 
 
 def test_builds_go_to_the_cache_keyed_by_their_sources(tmp_path, monkeypatch):
