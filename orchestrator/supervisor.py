@@ -53,12 +53,12 @@ def _last_time(out: Path) -> float | None:
     try:
         with csv.open("rb") as f:
             f.seek(0, os.SEEK_END)
-            size = f.seek(max(0, f.tell() - 65536))
+            f.seek(max(0, f.tell() - 65536))
             tail = f.read()
     except OSError:
         return None
     lines = tail.split(b"\n")[:-1]  # a last line without its newline is not whole
-    for line in reversed(lines[1:] if size else lines[1:]):  # the header (or a cut first line) is no row
+    for line in reversed(lines[1:]):  # the first is the header, or a line cut by the seek
         try:
             return float(line.split(b",", 1)[0])
         except ValueError:
