@@ -17,7 +17,7 @@ import subprocess
 import sys
 import tempfile
 from functools import lru_cache
-from importlib.metadata import version
+from importlib.metadata import PackageNotFoundError, version
 from importlib.util import find_spec
 from pathlib import Path
 
@@ -99,15 +99,19 @@ def source_hash(model: str) -> str:
     for f in files:
         h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
     for tool in tools:
-        h.update(_version(tool).encode())
+        h.update(str(installed_version(tool)).encode())
     return h.hexdigest()
 
 
 @lru_cache(maxsize=None)
-def _version(tool: str) -> str:
-    """The installed version of ``tool``, looked up once: importlib.metadata searches the
-    whole of sys.path, which grows by a folder for every pythonfmu FMU loaded."""
-    return version(tool)
+def installed_version(package: str) -> str | None:
+    """The installed version of ``package`` (None: not installed), looked up once per
+    process: importlib.metadata searches the whole of sys.path, which grows by a folder
+    for every pythonfmu FMU loaded."""
+    try:
+        return version(package)
+    except PackageNotFoundError:
+        return None
 
 
 def fmu_path(model: str) -> Path:

@@ -14,7 +14,7 @@ from functools import lru_cache
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-from . import archives, isolation
+from . import archives, build, isolation
 from .scenario import System
 
 PACKAGES = ("fmpy", "pythonfmu", "numpy", "scipy", "matplotlib", "pyarrow", "jsonschema", "rich", "tabulate", "dask",
@@ -29,19 +29,6 @@ def _sha256(path: Path) -> str:
 def _compiler() -> dict | None:
     from .packaging import c_compiler_version
     return c_compiler_version()
-
-
-@lru_cache(maxsize=1)
-def _versions() -> tuple[tuple[str, str | None], ...]:
-    """The versions of :data:`PACKAGES`, looked up once per process (importlib.metadata
-    searches all of sys.path, which every pythonfmu FMU loaded makes longer)."""
-    found = []
-    for p in PACKAGES:
-        try:
-            found.append((p, version(p)))
-        except PackageNotFoundError:
-            found.append((p, None))
-    return tuple(found)
 
 
 @lru_cache(maxsize=1)
@@ -84,7 +71,7 @@ def provenance(system: System, argv: list[str]) -> dict:
                      "sha256": _sha256(system.file) if system.file.is_file() else None},
         "fmus": list(fmus.values()),
         "project": project_version(),
-        "packages": dict(_versions()),
+        "packages": {p: build.installed_version(p) for p in PACKAGES},
         "c_compiler": _compiler(),
         "python": sys.version,
         "platform": platform.platform(),
