@@ -1,6 +1,6 @@
 """Limits on the zip archives a run opens (FMUs, SSP archives), checked from the
-archive's directory before any member is read or extracted; and an FMU's content
-digest.
+archive's directory before any member is read or extracted; an FMU's content
+digest; the names FMUs get inside an archive the project writes.
 
 A small archive can expand to far more than its size. Python's ``zipfile`` never
 produces more than a member's declared size, so the declared sizes bound what a read
@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import zipfile
 from pathlib import Path
+from typing import Iterable
 
 #: Bytes an archive may expand to.
 MAX_UNPACKED = 1 << 30
@@ -49,3 +50,17 @@ def content_digest(fmu: Path) -> str:
             if name != "modelDescription.xml":
                 h.update(name.encode() + b"\0" + z.read(name))
     return h.hexdigest()
+
+
+def packed_names(fmus: Iterable[Path]) -> dict[Path, str]:
+    """The file name of each FMU inside an archive that packs them side by side (SSP,
+    container): its own file name, unless FMUs of other bytes have that name too, then
+    ``<stem>_<first 12 hex digits of its SHA-256>.fmu``. Keyed by content, so two
+    different FMUs of one file name are never merged into one, and FMUs of the same
+    bytes are packed once."""
+    digests = {path: hashlib.sha256(path.read_bytes()).hexdigest() for path in dict.fromkeys(fmus)}
+    contents: dict[str, set[str]] = {}
+    for path, sha256 in digests.items():
+        contents.setdefault(path.name, set()).add(sha256)
+    return {path: path.name if len(contents[path.name]) == 1 else f"{path.stem}_{sha256[:12]}{path.suffix}"
+            for path, sha256 in digests.items()}

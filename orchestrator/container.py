@@ -2,7 +2,7 @@
 
 :func:`description` turns a loaded system into fmucontainer's JSON description:
 one embedded FMU per instance (named ``<instance>.fmu``, its file given by
-``path``), every connection as a ``link``, every parameter value as a ``start``
+``path``: FMUs keyed by content, :func:`.archives.packed_names`), every connection as a ``link``, every parameter value as a ``start``
 value, and every Real output that feeds no connection exposed as the container
 output ``instance.variable``. fmucontainer itself names the connected outputs
 ``instance.variable`` (local variables of the container), so every Real output of
@@ -24,6 +24,7 @@ from pathlib import Path
 
 from teleopmodels.timebase import to_seconds
 
+from .archives import packed_names
 from .build import BuildError
 from .files import replacing
 from .scenario import System
@@ -34,6 +35,7 @@ _FMUCONTAINER = "import sys; from fmu_manipulation_toolbox.cli.fmucontainer impo
 
 def description(system: System) -> dict:
     """fmucontainer's JSON description of ``system`` (see the module doc)."""
+    packed = packed_names(inst.fmu for inst in system.instances.values())
     fmu = {name: f"{name}.fmu" for name in system.instances}
     linked = {(c.source, c.output) for c in system.connections}
     return {
@@ -41,7 +43,7 @@ def description(system: System) -> dict:
         "step_size": to_seconds(system.experiment.step),
         "auto_link": False, "auto_input": False, "auto_output": False, "auto_parameter": False,
         "fmu": list(fmu.values()),
-        "path": {fmu[name]: inst.fmu.name for name, inst in system.instances.items()},
+        "path": {fmu[name]: packed[inst.fmu] for name, inst in system.instances.items()},
         "link": [[fmu[c.source], c.output, fmu[c.destination], c.input] for c in system.connections],
         "start": [[fmu[name], pname, value_text(kind, value)]
                   for name, inst in system.instances.items() for pname, (kind, _, value) in inst.parameters.items()],
@@ -55,8 +57,8 @@ def build(system: System, out: Path) -> Path:
     doc = description(system)
     with tempfile.TemporaryDirectory(prefix="teleop_container_") as tmp:
         work = Path(tmp)
-        for inst in system.instances.values():
-            shutil.copyfile(inst.fmu, work / inst.fmu.name)
+        for path, name in packed_names(inst.fmu for inst in system.instances.values()).items():
+            shutil.copyfile(path, work / name)
         (work / "container.json").write_text(json.dumps(doc, indent=1))
         proc = subprocess.run([sys.executable, "-c", _FMUCONTAINER, "-container", "container.json",
                                "-fmu-directory", str(work)], cwd=work, capture_output=True, text=True)

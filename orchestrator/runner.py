@@ -167,7 +167,10 @@ def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool
     writers = [FORMATS[f](out) for f in rec.formats]
     watchers: list[Observer] = [Recorder(columns(system, rec.columns), writers, ex.start, ex.stop, rec.interval,
                                          {"run.json": json.dumps(record), "resolved.json": json.dumps(resolved_doc)})]
-    metrics = MetricsObserver(system) if system.analysis else None
+    try:
+        metrics = MetricsObserver(system) if system.analysis else None
+    except ValueError as exc:  # a start value the analysis reads, missing or garbled in a model description
+        raise ScenarioError(system.file, "$.analysis", f"the analysis cannot read what it needs: {exc}") from None
     table = None
     if metrics:
         watchers.append(metrics)

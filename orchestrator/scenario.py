@@ -28,7 +28,7 @@ from fmpy.model_description import ModelDescription, ScalarVariable
 
 from teleopmodels.timebase import NotWholeTicks, nearest_tick, to_seconds, to_ticks
 
-from . import archives, coupling as schemes, enumerations, isolation
+from . import archives, coupling as schemes, enumerations, isolation, model_description
 from . import writers
 
 _SLICE = re.compile(r"^(?P<base>.*)\[(?P<a>\d+):(?P<b>\d+)\]$")
@@ -66,15 +66,21 @@ class Instance:
 
     def value(self, name: str) -> object:
         """The start value of the variable ``name``: the scenario's, else the model's
-        (as a float, int, bool or str by the variable's type)."""
+        (as a float, int, bool or str by the variable's type); :class:`ValueError`
+        naming it when there is none."""
         if name in self.parameters:
             return self.parameters[name][2]
-        var = self.variables[name]
-        if var.type == "Real":
-            return float(var.start)
+        var = self.variables.get(name)
+        if var is None or var.start is None:
+            why = "no variable" if var is None else "no start value for"
+            raise ValueError(f"{self.md.modelName} instance '{self.name}' has {why} '{name}'")
         if var.type == "Boolean":
             return var.start in ("true", "1")
-        return var.start if var.type == "String" else int(var.start)
+        try:
+            return float(var.start) if var.type == "Real" else var.start if var.type == "String" else int(var.start)
+        except ValueError:
+            raise ValueError(f"{self.md.modelName} instance '{self.name}': the start value of '{name}' is "
+                             f"{var.start!r}, no {var.type}") from None
 
     def outputs(self) -> list[ScalarVariable]:
         """The outputs the master can read: every one but the String ones."""
@@ -428,6 +434,11 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
             raise ScenarioError(file, f"{where}.fmu", f"{fmu.name} is not a readable FMU: {exc}") from None
         if md.coSimulation is None:
             raise ScenarioError(file, f"{where}.fmu", f"{fmu.name} is not a co-simulation FMU")
+        found = model_description.problems(fmu)
+        if found:
+            more = f" (and {len(found) - 1} more)" if len(found) > 1 else ""
+            raise ScenarioError(file, f"{where}.fmu", f"{fmu.name}: its modelDescription.xml fails fmpy's validation: "
+                                f"{' '.join(found[0].split())}{more}")
         if "content_sha256" in spec and archives.content_digest(fmu) != spec["content_sha256"]:
             raise ScenarioError(file, f"{where}.content_sha256", f"{fmu.name}'s content is not the one this scenario "
                                 "was resolved with (its model code changed since): rebuild from those sources or "

@@ -75,15 +75,17 @@ def value_text(kind: str, value) -> str:
     return repr(float(value)) if kind == "Real" else str(value)
 
 
-def system_structure(system: System) -> bytes:
-    """The ``SystemStructure.ssd`` of ``system``, FMUs referenced as ``resources/<file>``."""
+def system_structure(system: System, packed: dict[Path, str] | None = None) -> bytes:
+    """The ``SystemStructure.ssd`` of ``system``, FMUs referenced as ``resources/<file>``
+    (``packed``: the file name of each FMU, :func:`.archives.packed_names`)."""
+    packed = packed or archives.packed_names(inst.fmu for inst in system.instances.values())
     name = system.file.stem
     root = ET.Element(_q(SSD, "SystemStructureDescription"), version="1.0", name=name)
     sys_el = ET.SubElement(root, _q(SSD, "System"), name=name)
     elements = ET.SubElement(sys_el, _q(SSD, "Elements"))
     for inst in system.instances.values():
         comp = ET.SubElement(elements, _q(SSD, "Component"), name=inst.name,
-                             type="application/x-fmu-sharedlibrary", source=f"resources/{inst.fmu.name}")
+                             type="application/x-fmu-sharedlibrary", source=f"resources/{packed[inst.fmu]}")
         connectors = ET.SubElement(comp, _q(SSD, "Connectors"))
         for var in inst.md.modelVariables:
             if var.causality in ("input", "output"):
@@ -139,8 +141,9 @@ def scenario_sections(system: System) -> dict:
 def export(system: System, out: Path) -> Path:
     """Write ``system`` to ``out``: an ``.ssp`` archive (written atomically) or, for
     any other name, a folder with the same content."""
-    ssd = system_structure(system)
-    fmus = {inst.fmu.name: inst.fmu for inst in system.instances.values()}
+    packed = archives.packed_names(inst.fmu for inst in system.instances.values())
+    ssd = system_structure(system, packed)
+    fmus = {name: path for path, name in packed.items()}
     if out.suffix == ".ssp":
         buf = io.BytesIO()
         with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
@@ -240,6 +243,21 @@ def _parsed(path: Path, file: Path, where: str) -> ET.Element:
         raise ScenarioError(path, where, f"{file.name} is not valid XML: {exc}") from None
 
 
+def _number(path: Path, where: str, el: ET.Element, attribute: str, default: float | None = None) -> float:
+    """The attribute ``attribute`` of ``el`` as a finite number (``default`` when it is
+    absent); a :class:`.scenario.ScenarioError` at ``where`` naming it otherwise."""
+    text = el.get(attribute)
+    if text is None and default is not None:
+        return default
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        value = math.nan
+    if not math.isfinite(value):
+        raise ScenarioError(path, f"{where}/@{attribute}", f"'{str(text)[:40]}' is not a finite number")
+    return value
+
+
 def _mapping(path: Path, folder: Path, binding: ET.Element, where: str) -> dict[str, tuple[str, float, float]]:
     """A binding's parameter mapping: source name -> (target name, factor, offset)."""
     el = binding.find(_q(SSD, "ParameterMapping"))
@@ -260,10 +278,8 @@ def _mapping(path: Path, folder: Path, binding: ET.Element, where: str) -> dict[
         factor, offset = 1.0, 0.0
         for transform in entry:
             if transform.tag == _q(SSC, "LinearTransformation"):
-                try:
-                    factor, offset = float(transform.get("factor", 1.0)), float(transform.get("offset", 0.0))
-                except ValueError:
-                    raise ScenarioError(path, at, "a LinearTransformation's factor and offset are numbers") from None
+                factor = _number(path, f"{at}/LinearTransformation", transform, "factor", 1.0)
+                offset = _number(path, f"{at}/LinearTransformation", transform, "offset", 0.0)
             elif transform.tag != _q(SSM, "Annotations"):
                 raise ScenarioError(path, at, f"{transform.tag.rpartition('}')[2]} is not supported (only "
                                               "LinearTransformation)")
@@ -379,8 +395,8 @@ def document(path: Path, step: float | None = None) -> tuple[Path, dict]:
             raise ScenarioError(path, "DefaultExperiment", "no stop time: the SSD must give DefaultExperiment/@stopTime")
         if step is None:
             raise ScenarioError(path, "DefaultExperiment", "SSP has no communication step: give --step")
-        doc["experiment"] = {"start": float(ex.get("startTime", 0.0)), "stop": float(ex.get("stopTime")),
-                             "step": step}
+        doc["experiment"] = {"start": _number(path, "DefaultExperiment", ex, "startTime", 0.0),
+                             "stop": _number(path, "DefaultExperiment", ex, "stopTime"), "step": step}
     return ssd_file, doc
 
 

@@ -41,10 +41,12 @@ VARIABLES = [
 
 
 def model_description(identifier: str, variable_step: bool = True, step_size: float | None = None,
-                      once_per_process: bool = False, needs_tool: bool = False, aliases: tuple[str, ...] = ()) -> str:
+                      once_per_process: bool = False, needs_tool: bool = False, aliases: tuple[str, ...] = (),
+                      naming: str = "structured") -> str:
     """The modelDescription.xml of a probe with the given capability flags; ``aliases``
-    are further names of the output ``y_real`` (any characters FMI allows)."""
-    rows, outputs, inputs = [], [], []
+    are further names of the output ``y_real`` (any characters the ``naming``
+    convention allows: with ``flat``, any)."""
+    rows, outputs, inputs, calculated = [], [], [], []
     extra = [(name, "Real", 2, "output", "continuous", None, None) for name in aliases]
     for index, (name, kind, vr, causality, variability, initial, start) in enumerate(VARIABLES + extra, start=1):
         attrs = f'name={quoteattr(name)} valueReference="{vr}" causality="{causality}" variability="{variability}"'
@@ -55,13 +57,15 @@ def model_description(identifier: str, variable_step: bool = True, step_size: fl
             type_attrs = ' declaredType="Mode"' + type_attrs
         rows.append(f"    <ScalarVariable {attrs}><{kind}{type_attrs}/></ScalarVariable>")
         (outputs if causality == "output" else inputs if causality == "input" else []).append(index)
+        if causality == "output" and initial != "exact":  # an exact start is no initial unknown
+            calculated.append(index)
     deps = " ".join(str(i) for i in inputs)
     unknowns = "\n".join(f'    <Unknown index="{i}" dependencies="{deps}"/>' for i in outputs)
-    initial = "\n".join(f'    <Unknown index="{i}"/>' for i in outputs)
+    initial = "\n".join(f'    <Unknown index="{i}"/>' for i in calculated)
     step = f' stepSize="{step_size}"' if step_size else ""
     return f"""<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="2.0" modelName="{identifier}" guid="{{7b2d3a6e-{identifier[:4].lower():0<4}-4d1e-9c3a-000000000001}}"
-  generationTool="teleop-cosim tests" variableNamingConvention="structured" numberOfEventIndicators="0">
+  generationTool="teleop-cosim tests" variableNamingConvention="{naming}" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="{identifier}" needsExecutionTool="{str(needs_tool).lower()}"
     canHandleVariableCommunicationStepSize="{str(variable_step).lower()}"
     canBeInstantiatedOnlyOncePerProcess="{str(once_per_process).lower()}" canNotUseMemoryManagementFunctions="true"/>

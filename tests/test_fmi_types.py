@@ -254,7 +254,7 @@ def test_a_connected_input_takes_no_start_value_and_strings_are_not_recorded(tmp
 
 def test_names_with_commas_and_quotes_read_back_whole_in_every_format(tmp_path):
     odd = ('y,"real"', 'der(y, "x")')
-    fmu = build_probe(tmp_path, "OddNamesProbe", aliases=odd)
+    fmu = build_probe(tmp_path, "OddNamesProbe", aliases=odd, naming="flat")  # structured names hold no comma
     file = _scenario(tmp_path, {"a": {"fmu": str(fmu), "parameters": {"u": 1.5}}})
     code, err = _run(file, tmp_path / "out")
     assert code == 0, err

@@ -66,6 +66,16 @@ def library_path() -> Path:
     return _folder() / f"teleop_loop_{_digest()}.so"
 
 
+#: The library's functions: name, argument types, result type (None: as ctypes has it).
+_SYMBOLS = [
+    ("teleop_steps", [ctypes.POINTER(_Loop), ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int64, ctypes.c_double,
+                      ctypes.POINTER(ctypes.c_int64)], ctypes.c_int),
+    ("teleop_at_or_after", [ctypes.c_double, ctypes.POINTER(ctypes.c_int64)], ctypes.c_int),
+    ("teleop_noop_transfer", [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p], None),
+    ("teleop_noop_step", [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int], None),
+]
+
+
 @lru_cache(maxsize=None)
 def _library() -> ctypes.CDLL:
     """The loaded library, compiled first if it is not built yet
@@ -84,13 +94,14 @@ def _library() -> ctypes.CDLL:
             Path(tmp).unlink(missing_ok=True)
         cache.record(path)
     lib = ctypes.CDLL(str(path))
-    lib.teleop_steps.argtypes = [ctypes.POINTER(_Loop), ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int64,
-                                 ctypes.c_double, ctypes.POINTER(ctypes.c_int64)]
-    lib.teleop_steps.restype = ctypes.c_int
-    lib.teleop_at_or_after.argtypes = [ctypes.c_double, ctypes.POINTER(ctypes.c_int64)]
-    lib.teleop_at_or_after.restype = ctypes.c_int
-    lib.teleop_noop_transfer.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p]
-    lib.teleop_noop_step.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int]
+    for name, argtypes, restype in _SYMBOLS:
+        try:
+            function = getattr(lib, name)
+        except AttributeError:  # a library of that name and digest, but not this loop's
+            raise OSError(f"{path} has no symbol {name}: it is not the stepping loop of this native.c") from None
+        function.argtypes = argtypes
+        if restype is not None:
+            function.restype = restype
     return lib
 
 
