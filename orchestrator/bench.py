@@ -145,8 +145,9 @@ def bench_study(study, overrides: dict, workers: list[int], rounds: int = 2) -> 
     from .engine import Engine
     from .runner import run_scenario
     from .scenario import with_overrides
-    from .study import code_digest, pack, variant_system
-    from .tasks import write_back
+    from .study import pack, variant_system
+    from .study_folder import write_back
+    from .tasks import code_digest
 
     names = list(study.variants)
     single: list[float] = []
@@ -165,7 +166,7 @@ def bench_study(study, overrides: dict, workers: list[int], rounds: int = 2) -> 
                     tasks = [pack(study, study.variants[v], overrides, loop, code, files) for v in names]
                     out = Path(tmp) / f"study{n}_{k}"
                     for r in eng.run(tasks):
-                        write_back(out, r, out / "timeseries")
+                        write_back(out, r)
                 walls[n].append(time.perf_counter() - t0)
     base = statistics.median(single)
     med = {n: statistics.median(w) for n, w in walls.items()}

@@ -14,7 +14,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.markup import escape
 
-from . import build, cache, container, coupling, loops, provenance, ssp, supervisor, writers
+from . import build, cache, container, coupling, engine, loops, provenance, ssp, supervisor, writers
 from .algorithm import RunInterrupted
 from .analysis import comparison
 from .analysis.summary import console_for_output
@@ -49,8 +49,8 @@ def _loop_arg(p: argparse.ArgumentParser) -> None:
                         "(default auto: native where a C compiler can build it)")
 
 
-def _positive(kind):
-    """An argparse type: a number of ``kind`` greater than zero."""
+def _positive(kind, most: float | None = None):
+    """An argparse type: a number of ``kind`` greater than zero (and at most ``most``)."""
     def parse(text: str):
         try:
             value = kind(text)
@@ -58,6 +58,8 @@ def _positive(kind):
             raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
         if not value > 0 or value != value or value == float("inf"):
             raise argparse.ArgumentTypeError(f"must be positive and finite, got {text}")
+        if most is not None and value > most:
+            raise argparse.ArgumentTypeError(f"at most {most:g}, got {text}")
         return value
     return parse
 
@@ -76,6 +78,12 @@ def _recording_args(p: argparse.ArgumentParser) -> None:
                    help="record every SECONDS instead of every communication point (metrics stay at full rate)")
     p.add_argument("--format", type=_formats, metavar="LIST",
                    help=f"result formats, comma-separated, from {', '.join(writers.FORMATS)} (default: the scenario's, else csv)")
+
+
+#: The most local worker processes a study starts (four per core), and the most timed
+#: runs a bench takes.
+MOST_JOBS = 4 * (os.cpu_count() or 1)
+MOST_RUNS = 1000
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -105,9 +113,9 @@ def _parser() -> argparse.ArgumentParser:
     cmp.add_argument("--stop", type=float, help="override the stop time of every variant (s)")
     cmp.add_argument("--step", type=float, help="override the nominal communication step of every variant (s)")
     _recording_args(cmp)
-    cmp.add_argument("--jobs", type=_positive(int), default=os.cpu_count() or 1,
-                     help="Dask worker processes on this machine (default: the number of cores; 1 runs here, one after "
-                          "the other)")
+    cmp.add_argument("--jobs", type=_positive(int, MOST_JOBS), default=os.cpu_count() or 1,
+                     help="Dask worker processes on this machine (default: the number of cores, at most "
+                          f"{MOST_JOBS}; 1 runs the variants one after the other in one watched process)")
     cmp.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                      help="run on this Dask scheduler's workers instead (each needs this package installed)")
     cmp.add_argument("--out", type=Path, help="results folder (default results/<study name>)")
@@ -133,8 +141,8 @@ def _parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="time repeated runs of a scenario (nothing written), or a study's overhead "
                                          "and scaling on 1 and 2 local Dask workers")
     _experiment_args(bench)
-    bench.add_argument("--runs", type=_positive(int),
-                       help="timed runs per loop (default 5), or rounds for a study (default 2)")
+    bench.add_argument("--runs", type=_positive(int, MOST_RUNS),
+                       help=f"timed runs per loop (default 5), or rounds for a study (default 2); at most {MOST_RUNS}")
     bench.add_argument("--loop", choices=("both", "python", "native"), default="both",
                        help="the loops to time (default both, side by side; native where it can be built)")
     bench.add_argument("--libcosim", action="store_true",
@@ -319,7 +327,12 @@ def _command(args: argparse.Namespace, console: Console) -> int:
             console.print(f"container written to {escape(str(container.build(system, args.out)))}")
         elif args.command == "make-trace":
             from teleopmodels.network import synthetic_trace
-            write_atomically(args.out, synthetic_trace(args.seed, args.duration, args.period))
+            try:
+                trace = synthetic_trace(args.seed, args.duration, args.period)
+            except ValueError as exc:  # too many packets, or none
+                console.print(f"[red]error:[/red] make-trace: {escape(str(exc))}", highlight=False)
+                return 2
+            write_atomically(args.out, trace)
             console.print(f"trace written to {escape(str(args.out))}")
         elif args.command == "compare":
             console.print(f"results written to {escape(str(_compare(args, console)))}")
@@ -336,7 +349,7 @@ def _command(args: argparse.Namespace, console: Console) -> int:
     except RunInterrupted as exc:
         console.print(f"[red]{escape(str(exc))}[/red]; the results of the steps so far are in the results folder", highlight=False)
         return 128 + (exc.signal or signal.SIGINT)  # the shell's convention: 130 for SIGINT, 143 for SIGTERM
-    except (FolderInUse, cache.CacheError) as exc:
+    except (FolderInUse, cache.CacheError, engine.SchedulerError) as exc:
         console.print(f"[red]error:[/red] {escape(str(exc))}", highlight=False)
         return 1
     except (SlaveError, BuildError, BenchError, StudyFailed) as exc:

@@ -7,6 +7,12 @@ existing cluster (``dask scheduler`` and ``dask worker``, or dask-jobqueue on SL
 PBS). Every task carries its scenario and FMUs (:mod:`.tasks`), so the workers need
 this package installed, not this checkout; each distinct FMU is scattered once.
 
+Before a study goes to ``scheduler``, :func:`check_scheduler` asks it who it is, within
+Dask's connect timeout (``distributed.comm.timeouts.connect``, 30 s by default; the
+``DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT`` variable sets it): an address that is
+malformed, refuses, never answers or answers as no Dask scheduler is one line of error
+(:class:`SchedulerError`), not a hang or a traceback.
+
 A worker lost in the middle of a task (killed, out of memory) has its tasks run again
 elsewhere by the scheduler; a task that brings down ``distributed.scheduler.allowed-
 failures`` + 1 workers (3 by default) comes back as :data:`DIED`.
@@ -24,6 +30,49 @@ from .tasks import Task, TaskResult, run_task
 LOG = logging.getLogger("orchestrator")
 #: The error of a variant whose run killed its workers.
 DIED = "its worker process died (a signal or a crash inside an FMU), again on every retry"
+
+
+class SchedulerError(RuntimeError):
+    """The scheduler address of a study is no Dask scheduler that answers."""
+
+
+def check_scheduler(address: str) -> None:
+    """Ask the Dask scheduler at ``address`` for its identity within the connect
+    timeout; :class:`SchedulerError` saying why when it is not one that answers."""
+    import asyncio
+
+    import dask.config
+    from dask.utils import parse_timedelta
+    from distributed.comm import connect
+    from distributed.comm.addressing import parse_address, parse_host_port
+    from distributed.comm.registry import get_backend
+
+    timeout = parse_timedelta(dask.config.get("distributed.comm.timeouts.connect"), default="seconds")
+    try:
+        scheme, location = parse_address(address, strict=True)
+        get_backend(scheme)  # a scheme distributed knows
+        if scheme in ("tcp", "tls"):
+            parse_host_port(location)
+    except ValueError as exc:
+        raise SchedulerError(f"scheduler address '{address}': {exc} (give it as tcp://HOST:PORT)") from None
+
+    async def identity() -> object:
+        comm = await connect(address, timeout=timeout)
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            return await comm.read()
+        finally:
+            comm.abort()
+    try:
+        answer = asyncio.run(asyncio.wait_for(identity(), timeout))
+    except (TimeoutError, asyncio.TimeoutError):
+        raise SchedulerError(f"the scheduler at {address} did not answer within {timeout:g} s") from None
+    except OSError as exc:
+        raise SchedulerError(f"no scheduler at {address}: {' '.join(str(exc).split())}") from None
+    except Exception:  # noqa: BLE001 - what a server that is no Dask scheduler makes distributed raise
+        answer = None
+    if not isinstance(answer, dict) or answer.get("type") != "Scheduler":
+        raise SchedulerError(f"{address} answered, but not as a Dask scheduler")
 
 
 @dataclass
@@ -51,7 +100,8 @@ class Engine:
         from distributed import Client, LocalCluster
 
         if self.scheduler:
-            self.client = Client(self.scheduler, timeout="20s")
+            check_scheduler(self.scheduler)
+            self.client = Client(self.scheduler)
         else:
             # the workers' own errors stay quiet: when one dies (a crash in an FMU), its peers
             # log tracebacks of the transfers it broke, and the study reports the variant itself

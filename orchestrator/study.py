@@ -18,7 +18,8 @@ that no seed can reach (every seeded instance's parameters make its seed irrelev
 first variant, which stands for all of its seeds in the statistics.
 
 Each variant becomes a self-contained task (:mod:`.tasks`: its scenario and FMUs'
-bytes) run on Dask (:mod:`.engine`), whose results come back into the study's
+bytes) run on Dask (:mod:`.engine`) or, with one job, in a watched worker process
+(:mod:`.watched`), whose results come back into the study's
 folder. A run is a function of its task alone, so the results do not depend on the
 number of workers or where they are. A variant whose results are already in the
 folder for the same content (the task's key: document, FMU bytes, overrides, this
@@ -38,10 +39,12 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from . import build, engine, enumerations, loops, names, sweep, tasks
+from . import build, engine, enumerations, isolation, loops, names, study_folder, sweep, tasks, watched
+from .files import locked
 from .algorithm import RunInterrupted
 from .scenario import ScenarioError, System, check_schema, from_document, read_json
-from .tasks import SERIES, Task, run_task
+from .study_folder import DATASET
+from .tasks import SERIES, Task
 
 LOG = logging.getLogger("orchestrator")
 
@@ -110,11 +113,29 @@ def _apply(study_file: Path, base_doc: dict, name: str, spec: dict) -> dict:
 
 
 def load_study(file: Path | str) -> Study:
-    """Read a study and validate every variant as a scenario (building the FMUs)."""
+    """Read a study and validate every variant as a scenario (building the FMUs); the
+    Python code its FMUs bundle must be one code per module name across the variants
+    (:func:`_one_code_per_name`)."""
     study = read_study(file)
-    for variant in study.variants.values():
-        variant_system(study, variant)
+    _one_code_per_name(study, {name: variant_system(study, variant) for name, variant in study.variants.items()})
     return study
+
+
+def _one_code_per_name(study: Study, systems: Mapping[str, System]) -> None:
+    """Refuse a study in which two variants' FMUs bundle different Python code under
+    one module name (:mod:`.isolation`): where both ran in one worker process the
+    second would be refused, elsewhere not, so the outcome would depend on how the
+    variants were spread over processes. One rule for every layout: refused here."""
+    seen: dict[str, tuple[str, str, str]] = {}  # unit name -> (digest, variant, instance)
+    for name, system in systems.items():
+        for inst in system.instances.values():
+            for unit_name, unit in isolation.bundled_units(inst.fmu).items():
+                digest, first, instance = seen.setdefault(unit_name, (unit.digest, name, inst.name))
+                if digest != unit.digest:
+                    raise ScenarioError(study.file, f"$.variants.{name}", f"the FMU of its instance '{inst.name}' "
+                                        f"bundles Python code named '{unit_name}' that differs from the code of that "
+                                        f"name in variant '{first}' (instance '{instance}'): variants that may share a "
+                                        "worker process need one code per module name; rename one of them")
 
 
 def read_study(file: Path | str) -> Study:
@@ -271,33 +292,12 @@ def variant_system(study: Study, variant: Variant) -> System:
                             f"on the base {base.name}, {exc.path}: {exc.message}") from None
 
 
-#: Where a study's time series go, one Parquet file per variant (a hive-partitioned dataset).
-DATASET = "timeseries"
-
-
-#: The modules that make a study's tables, figures and tasks, or analyse results after
-#: the fact, not a variant's results: a change to them alone leaves the cached results valid.
-STUDY_SIDE = {"study.py", "sweep.py", "engine.py", "cli.py", "bench.py", "analysis/comparison.py",
-              "analysis/seeds.py", "analysis/convergence.py", "analysis/recurrence.py", "study.schema.json"}
-
-
-def code_digest() -> str:
-    """SHA-256 over the code that makes a variant's results (this package but
-    :data:`STUDY_SIDE`): a cached result is reused only from the same code."""
-    h = hashlib.sha256()
-    root = Path(__file__).parent
-    for f in sorted(root.rglob("*")):
-        name = f.relative_to(root).as_posix()
-        if f.suffix in (".py", ".c", ".json") and "__pycache__" not in f.parts and name not in STUDY_SIDE:
-            h.update(name.encode() + b"\0" + f.read_bytes())
-    return h.hexdigest()
-
-
 def pack(study: Study, variant: Variant, overrides: Mapping[str, Any], loop: str, code: str,
          files: dict[Path, tuple[bytes, str]] | None = None) -> Task:
     """The task of one variant (its scenario with every FMU packed in), the results in
     Parquet as well as the study's formats, and the cache key of its content in
-    ``origin["key"]``: the document, the FMUs' bytes, the overrides and this code.
+    ``origin["key"]``: the document, the FMUs' bytes, the overrides and this code (whose
+    digest is ``origin["code"]``: a worker of other code refuses the task).
     ``files`` keeps each FMU's bytes and digest, read once across a study's tasks."""
     system = variant_system(study, variant)
     doc = copy.deepcopy(variant.document)
@@ -315,23 +315,28 @@ def pack(study: Study, variant: Variant, overrides: Mapping[str, Any], loop: str
     given["formats"] = list(dict.fromkeys([*(given.get("formats") or system.recording.formats), "parquet"]))
     key = hashlib.sha256(json.dumps({"document": doc, "fmus": digests, "overrides": given, "code": code},
                                     sort_keys=True).encode()).hexdigest()
-    return Task(variant.name, doc, fmus, given, loop, {"study": str(study.file), "variant": variant.name, "key": key},
-                (variant.base or study.base).name, list(sys.argv))
+    origin = {"study": str(study.file), "variant": variant.name, "key": key, "code": code}
+    return Task(variant.name, doc, fmus, given, loop, origin, (variant.base or study.base).name, list(sys.argv))
 
 
 def _cached(out: Path, task: Task) -> VariantResult | None:
-    """The result of a variant already run from the same content, read back, or ``None``."""
+    """The result of a variant already run from the same content, read back, or
+    ``None`` (none, or not intact: :func:`.study_folder.intact`)."""
     folder = out / task.name
     try:
         run = json.loads((folder / "run.json").read_text())
         if run.get("status") not in ("complete", "terminated") or run.get("origin", {}).get("key") != task.origin["key"]:
             return None
+        needed = [f"{task.name}/run.json", f"{task.name}/metrics.json",
+                  study_folder.part(out, task.name).relative_to(out).as_posix()]
+        if not study_folder.intact(out, task.name, needed):
+            LOG.info("%s: its results are not as they were written: run again", task.name)
+            return None
         metrics = json.loads((folder / "metrics.json").read_text())
         import pyarrow.parquet as pq
         analysis = task.document["analysis"]
         names = {f"{side}.{signal}[{j}]": f"{analysis[side]['controller']}.{signal}[{j}]" for side, signal, j in SERIES}
-        table = pq.read_table(out / DATASET / f"variant={task.name}" / "timeseries.parquet",
-                              columns=["time", *names.values()])
+        table = pq.read_table(study_folder.part(out, task.name), columns=["time", *names.values()])
     except (OSError, ValueError, KeyError):  # missing, unreadable or incomplete: run it again
         return None
     series = {"time": table.column("time").to_numpy()}
@@ -344,12 +349,20 @@ def run_study(study: Study, out: Path, jobs: int, overrides: Mapping[str, Any] |
               scheduler: str | None = None) -> dict[str, VariantResult]:
     """Run every variant whose results from the same content are not in ``out`` yet
     (the others are read back), on Dask (:mod:`.engine`: ``jobs`` local workers, or
-    the cluster at ``scheduler``; ``jobs = 1`` without a scheduler runs them here, one
-    after the other), stepped by ``loop``; write each into ``out/<variant>/`` and its
-    time series into ``out/timeseries/variant=<variant>/``; return the results in the
-    study's order."""
+    the cluster at ``scheduler``; ``jobs = 1`` without a scheduler runs them one after
+    the other in a watched worker process, :mod:`.watched`), stepped by ``loop``; write
+    each into ``out/<variant>/`` and its time series into
+    ``out/timeseries/variant=<variant>/``; return the results in the study's order.
+    The folder is this study's alone while it runs (:func:`.study_folder.claim`)."""
     loop = loops.choose(loop)  # built here, once, not by every worker
-    code = code_digest()
+    with locked(out):
+        study_folder.claim(out, study.file, study.variants)
+        return _run(study, out, jobs, overrides, report, loop, scheduler)
+
+
+def _run(study: Study, out: Path, jobs: int, overrides: Mapping[str, Any] | None,
+         report: Callable[[engine.Progress], None] | None, loop: str, scheduler: str | None) -> dict[str, VariantResult]:
+    code = tasks.code_digest()
     results: dict[str, VariantResult] = {}
     todo, files = [], {}
     for variant in study.variants.values():
@@ -367,19 +380,20 @@ def run_study(study: Study, out: Path, jobs: int, overrides: Mapping[str, Any] |
 
     def keep(r: tasks.TaskResult) -> None:
         nonlocal done, failed
-        tasks.write_back(out, r, out / DATASET)
+        study_folder.write_back(out, r)
         results[r.name] = VariantResult(r.name, r.metrics, r.series, r.error)
         done, failed = done + 1, failed + (r.error is not None)
 
     if todo and jobs <= 1 and not scheduler:
-        for task in todo:
-            if report:
-                report(engine.Progress(done, 1, failed, total))
-            r = run_task(task)
-            keep(r)
-            if r.signal:  # SIGINT or SIGTERM ended this variant: the study stops with it
-                raise RunInterrupted(f"the study was interrupted in variant {r.name}: {done - 1} of {total} variants "
-                                     "done before it are kept (and not run again); run it again to finish", r.signal)
+        with watched.Worker() as worker:  # a crash, hang or exit in an FMU is one failed variant
+            for task in todo:
+                if report:
+                    report(engine.Progress(done, 1, failed, total))
+                keep(r := worker.run(task))
+                if worker.interrupts:  # SIGINT or SIGTERM: the study stops with this variant
+                    raise RunInterrupted(f"the study was interrupted in variant {r.name}: {done - 1} of {total} "
+                                         "variants done before it are kept (and not run again); run it again to "
+                                         "finish", worker.interrupts[0])
     elif todo:
         with engine.Engine(min(jobs, len(todo)), scheduler) as eng:  # no idle workers started
             for r in eng.run(todo, report and (lambda p: report(engine.Progress(done, p.running, failed, total,
@@ -399,7 +413,8 @@ def write_tables(study: Study, out: Path, results: Mapping[str, VariantResult]) 
     variants = study.variants
     design = seeds.Design({n: v.levels for n, v in variants.items()}, {n: v.seeds for n, v in variants.items()},
                           study.references)
-    return comparison.write_comparison(out, study.description or study.file.stem,
-                                       {n: v.label for n, v in variants.items()}, study.figures, dict(results),
-                                       study.metric_figures, {n: v.swept for n, v in variants.items()}, design,
-                                       study.convergence)
+    with locked(out):
+        return comparison.write_comparison(out, study.description or study.file.stem,
+                                           {n: v.label for n, v in variants.items()}, study.figures, dict(results),
+                                           study.metric_figures, {n: v.swept for n, v in variants.items()}, design,
+                                           study.convergence)

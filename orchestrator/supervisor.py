@@ -24,6 +24,7 @@ whole row.
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
@@ -31,7 +32,9 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 from pathlib import Path
+from typing import Callable, Iterator
 
 from .files import write_atomically
 
@@ -39,9 +42,9 @@ from .files import write_atomically
 CHILD = "TELEOP_COSIM_SUPERVISED"
 
 
-def _die_with_parent() -> None:
-    """In the child, before it runs: on Linux, be killed when the supervisor dies (a
-    SIGKILL the supervisor cannot forward must not leave the run going on unwatched)."""
+def die_with_parent() -> None:
+    """In a child, before it runs: on Linux, be killed when the parent dies (a SIGKILL
+    the parent cannot forward must not leave the run going on unwatched)."""
     if sys.platform.startswith("linux"):
         import ctypes
         ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
@@ -66,7 +69,9 @@ def _last_time(out: Path) -> float | None:
     return None
 
 
-def _cause(code: int, killed: bool) -> str:
+def cause(code: int, killed: bool) -> str:
+    """Why a process that ran a simulation ended with the status ``code`` (negative: the
+    signal) before its run did; ``killed``: by a second interrupt."""
     if code < 0:
         name = signal.Signals(-code).name
         if killed:
@@ -76,24 +81,58 @@ def _cause(code: int, killed: bool) -> str:
     return f"the run's process exited with code {code} before the run ended (an FMU ended its host process?)"
 
 
+def record_unended(out: Path) -> dict | None:
+    """``run.json`` of ``out`` when it says the run is still ``running`` (its process
+    is gone: it never will end), else None."""
+    try:
+        record = json.loads((out / "run.json").read_text())
+    except (OSError, ValueError):
+        return None
+    return record if record.get("status") == "running" else None
+
+
+def mark_failed(out: Path, record: dict, why: str, code: int) -> None:
+    """Write ``run.json`` of an unended run as ``failed`` with the cause ``why``, the
+    exit status and the last time reached."""
+    write_atomically(out / "run.json", json.dumps({**record, "status": "failed", "error": why,
+                                                   "time_reached": _last_time(out), "exit": code}, indent=1) + "\n")
+
+
 def _report(out: Path, code: int, killed: bool) -> str | None:
     """If the child left its run unended, mark it failed in ``run.json``; the cause, or
     None when the child ended its run itself."""
-    record_file = out / "run.json"
-    try:
-        record = json.loads(record_file.read_text())
-    except (OSError, ValueError):
-        record = None
-    if record is not None and record.get("status") != "running":
-        return None
-    if record is None and code in (0, 1, 2, 130, 143):
-        return None  # it ended before a run began (an error it printed, or a command without a run)
-    cause = _cause(code, killed)
+    record = record_unended(out)
+    if record is None and ((out / "run.json").is_file() or code in (0, 1, 2, 130, 143)):
+        return None  # it ended its run, or ended before one began (an error it printed, a command without a run)
+    why = cause(code, killed)
     if record is not None:
-        reached = _last_time(out)
-        write_atomically(record_file, json.dumps({**record, "status": "failed", "error": cause,
-                                                  "time_reached": reached, "exit": code}, indent=1) + "\n")
-    return cause
+        mark_failed(out, record, why, code)
+    return why
+
+
+@contextlib.contextmanager
+def forwarding(child: Callable[[], int | None]) -> Iterator[list[int]]:
+    """While in the block, the first SIGINT or SIGTERM this process gets is sent on to
+    the process ``child()`` (a pid, None: none running), a later one kills it; yields
+    the signals got, in order. (Signals can be caught in the main thread only:
+    elsewhere they keep their handlers.)"""
+    interrupts: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield interrupts
+        return
+
+    def forward(signum, _frame) -> None:
+        interrupts.append(signum)
+        pid = child()
+        if pid is not None:
+            os.kill(pid, signum if len(interrupts) == 1 else signal.SIGKILL)
+
+    previous = {s: signal.signal(s, forward) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield interrupts
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
 
 
 def supervise(argv: list[str], out: Path) -> int:
@@ -102,24 +141,15 @@ def supervise(argv: list[str], out: Path) -> int:
     tmp = tempfile.mkdtemp(prefix="teleop_run_")
     env = {**os.environ, CHILD: "1", "TMPDIR": tmp}
     child = subprocess.Popen([sys.executable, "-m", "orchestrator", *argv], env=env, process_group=0,
-                             preexec_fn=_die_with_parent)
-    interrupts: list[int] = []
-
-    def forward(signum, _frame) -> None:
-        interrupts.append(signum)
-        if child.poll() is None:
-            child.send_signal(signum) if len(interrupts) == 1 else child.kill()
-
-    previous = {s: signal.signal(s, forward) for s in (signal.SIGINT, signal.SIGTERM)}
+                             preexec_fn=die_with_parent)
     try:
-        code = child.wait()
+        with forwarding(lambda: child.pid if child.returncode is None else None) as interrupts:
+            code = child.wait()
     finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
         shutil.rmtree(tmp, ignore_errors=True)
     killed = len(interrupts) > 1 and code == -signal.SIGKILL
-    cause = _report(out, code, killed)
-    if cause is None:
+    why = _report(out, code, killed)
+    if why is None:
         return code if code >= 0 else 128 - code
-    print(f"error: {cause}; the rows recorded so far are in {out}, run.json says how it ended", file=sys.stderr)
+    print(f"error: {why}; the rows recorded so far are in {out}, run.json says how it ended", file=sys.stderr)
     return 128 + interrupts[0] if killed else 1

@@ -7,8 +7,10 @@ stepping loop and where it came from. :func:`run_task` runs it in a private
 temporary folder (the FMUs written once per worker process, by content) and returns
 every result file's bytes, so a worker needs this package installed but not the
 study's checkout, and the results come back to the study's folder
-(:func:`write_back`). A run is a function of its task alone: the same task gives the
-same bytes on any worker (but ``run.json``'s paths and wall time).
+(:func:`.study_folder.write_back`). A run is a function of its task alone: the same
+task gives the same bytes on any worker (but ``run.json``'s paths and wall time). A
+task carries the digest of the code that made it (:func:`code_digest`): a worker of
+other code refuses it, so no result of other code is cached under this code's key.
 """
 from __future__ import annotations
 
@@ -19,6 +21,7 @@ import shutil
 import signal as signal_module
 import tempfile
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -64,6 +67,32 @@ class TaskResult:
     signal: int = 0
 
 
+#: The modules that make a study's tables, figures and tasks, or analyse results after
+#: the fact, not a variant's results: a change to them alone leaves the cached results valid.
+STUDY_SIDE = {"study.py", "study_folder.py", "sweep.py", "engine.py", "watched.py", "cli.py", "bench.py",
+              "analysis/comparison.py", "analysis/seeds.py", "analysis/convergence.py", "analysis/recurrence.py",
+              "study.schema.json"}
+
+
+@lru_cache(maxsize=1)
+def code_digest() -> str:
+    """SHA-256 over the code that makes a variant's results (this package but
+    :data:`STUDY_SIDE`): a cached result is reused only from the same code, and a worker
+    runs only the tasks of its own code."""
+    h = hashlib.sha256()
+    root = Path(__file__).parent
+    for f in sorted(root.rglob("*")):
+        name = f.relative_to(root).as_posix()
+        if f.suffix in (".py", ".c", ".json") and "__pycache__" not in f.parts and name not in STUDY_SIDE:
+            h.update(name.encode() + b"\0" + f.read_bytes())
+    return h.hexdigest()
+
+
+class OtherCode(RuntimeError):
+    """A task made by other code than the worker's: its results would be cached under
+    a key they do not belong to."""
+
+
 def digest(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
@@ -92,6 +121,11 @@ def run_task(task: Task, fmus: Mapping[str, bytes] | None = None) -> TaskResult:
     come back as text."""
     from .runner import run_scenario, table_recorder  # here: a worker imports what it runs
 
+    theirs, ours = task.origin.get("code"), code_digest()
+    if theirs != ours:  # checked before anything runs or is written
+        return TaskResult(task.name, error=f"{OtherCode.__name__}: this worker runs other code than the study's "
+                                           f"(code digest {ours[:16]}, the task's {str(theirs)[:16]}): install the "
+                                           "same version of teleop-cosim on every worker")
     # a folder named by the task's content and name: the paths run.json records are the
     # same on every worker, so the same task gives the same files, Parquet metadata
     # included; taken already (two equal tasks at once, or a run killed there), a fresh one
@@ -114,30 +148,18 @@ def run_task(task: Task, fmus: Mapping[str, bytes] | None = None) -> TaskResult:
                                   origin=task.origin, loop=task.loop, command=task.command or None)
         t, data = table.table()
         series = {"time": t, **{f"{side}.{signal}[{j}]": data[:, k] for k, (side, signal, j) in enumerate(SERIES)}}
-        return TaskResult(task.name, _files(work / "out"), metrics, series)
+        return TaskResult(task.name, files_of(work / "out"), metrics, series)
     except RunInterrupted as exc:  # a signal: the caller decides whether the others go on
-        return TaskResult(task.name, _files(work / "out"), error=f"{type(exc).__name__}: {exc}",
+        return TaskResult(task.name, files_of(work / "out"), error=f"{type(exc).__name__}: {exc}",
                           signal=exc.signal or signal_module.SIGINT)
     except Exception as exc:  # noqa: BLE001 - reported per variant; the others go on
-        return TaskResult(task.name, _files(work / "out"), error=f"{type(exc).__name__}: {exc}")  # what it wrote
+        return TaskResult(task.name, files_of(work / "out"), error=f"{type(exc).__name__}: {exc}")  # what it wrote
     finally:
         shutil.rmtree(work, ignore_errors=True)
 
 
-def _files(folder: Path) -> dict[str, bytes]:
+def files_of(folder: Path) -> dict[str, bytes]:
+    """The result files of a run's folder: name -> bytes."""
     if not folder.is_dir():
         return {}
     return {p.name: p.read_bytes() for p in sorted(folder.iterdir()) if p.is_file() and not p.name.startswith(".")}
-
-
-def write_back(out: Path, result: TaskResult, dataset: Path) -> None:
-    """Put a task's result files into ``out/<name>/``, and its Parquet time series into
-    the study's dataset, ``dataset/variant=<name>/timeseries.parquet`` (each written
-    atomically)."""
-    folder = out / result.name
-    folder.mkdir(parents=True, exist_ok=True)
-    for name, data in result.files.items():
-        if name == "timeseries.parquet":
-            write_atomically(dataset / f"variant={result.name}" / name, data)
-        else:
-            write_atomically(folder / name, data)

@@ -42,17 +42,17 @@ def _compare(study: Path, out: Path, *options: str) -> subprocess.CompletedProce
 
 
 @contextlib.contextmanager
-def _cluster(tmp_path: Path, workers: int = 2):
+def _cluster(tmp_path: Path, workers: int = 2, worker_env: dict | None = None):
     """A ``dask scheduler`` and ``workers`` ``dask worker`` processes on 127.0.0.1 (each
-    in its own folder, not this checkout), always torn down; yields the address and
-    the workers' processes."""
+    in its own folder, not this checkout; the workers with ``worker_env``, if given),
+    always torn down; yields the address and the workers' processes."""
     file = tmp_path / "scheduler.json"
     procs = []
 
-    def start(*args: str, cwd: Path) -> subprocess.Popen:
+    def start(*args: str, cwd: Path, env: dict | None = None) -> subprocess.Popen:
         cwd.mkdir(parents=True, exist_ok=True)
         p = subprocess.Popen([str(DASK), *args], cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                             start_new_session=True)
+                             start_new_session=True, env=env)
         procs.append(p)
         return p
 
@@ -64,7 +64,7 @@ def _cluster(tmp_path: Path, workers: int = 2):
             time.sleep(0.2)
         address = json.loads(file.read_text())["address"]
         nodes = [start("worker", address, "--nthreads", "1", "--nworkers", "1", "--no-dashboard",
-                       "--host", "127.0.0.1", cwd=tmp_path / f"worker{k}") for k in range(workers)]
+                       "--host", "127.0.0.1", cwd=tmp_path / f"worker{k}", env=worker_env) for k in range(workers)]
         from distributed import Client
         with Client(address, timeout="30s") as client:
             client.wait_for_workers(workers, timeout=60)
@@ -77,9 +77,10 @@ def _cluster(tmp_path: Path, workers: int = 2):
 
 
 def _results(out: Path) -> dict[str, bytes]:
-    """Every result file but run.json and run.log (wall time, command line)."""
+    """Every result file but run.json and run.log (wall time, command line), and the
+    digests of those (results.sha256)."""
     return {p.relative_to(out).as_posix(): p.read_bytes() for p in sorted(out.rglob("*"))
-            if p.is_file() and p.name not in ("run.json", "run.log") and p.suffix != ".parquet"}
+            if p.is_file() and p.name not in ("run.json", "run.log", "results.sha256") and p.suffix != ".parquet"}
 
 
 def _tables(out: Path) -> dict[str, object]:
@@ -123,6 +124,20 @@ def test_a_worker_killed_in_the_middle_of_a_study_does_not_stop_it(tmp_path, fmu
     done = sorted(p.parent.name for p in out.glob("*/metrics.json"))
     assert len(done) == 6
     assert all(json.loads((out / n / "run.json").read_text())["status"] == "complete" for n in done)
+
+
+def test_a_worker_running_other_code_refuses_the_studys_tasks(tmp_path, fmus):
+    import shutil
+    other = tmp_path / "other"  # this package with one line more: another code digest
+    shutil.copytree(PROJECT / "orchestrator", other / "orchestrator", ignore=shutil.ignore_patterns("__pycache__"))
+    with (other / "orchestrator" / "runner.py").open("a") as f:
+        f.write("# a change on the worker's side\n")
+    study, out = _study(tmp_path, losses=(0.0,), n_seeds=2, stop=0.1), tmp_path / "out"
+    with _cluster(tmp_path, workers=1, worker_env={**os.environ, "PYTHONPATH": str(other)}) as (address, _):
+        proc = _compare(study, out, "--scheduler", address)
+    err = " ".join(proc.stderr.split())
+    assert proc.returncode == 1 and "l0_seed1: OtherCode: this worker runs other code than the study's" in err, err
+    assert not list(out.glob("*/run.json"))  # nothing ran, nothing to read back as this code's results
 
 
 def test_a_study_run_again_runs_only_what_is_missing(tmp_path, fmus):

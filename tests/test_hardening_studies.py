@@ -3,6 +3,7 @@ sizes, strict JSON input, and code in the caches that nobody here built."""
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -157,3 +158,78 @@ def test_a_study_starts_no_more_workers_than_it_has_variants_to_run(tmp_path, mo
                              "sweep": [{"name": "loss", "set": ["channel_*.loss_rate"], "values": [0.0, 0.1]}]})
     results = run_study(load_study(file), tmp_path / "out", 8, {})
     assert started == [2] and all(r.error is None for r in results.values())
+
+
+@pytest.fixture
+def servers():
+    """Two TCP servers on 127.0.0.1: one that accepts and never answers, one that
+    answers every connection with an HTTP reply; their ports."""
+    import socket
+    import threading
+
+    made = []
+
+    def serve(answer: bytes | None) -> int:
+        sock = socket.socket()
+        sock.bind(("127.0.0.1", 0))
+        sock.listen(8)
+        made.append(sock)
+
+        def loop() -> None:
+            while True:
+                try:
+                    conn, _ = sock.accept()
+                except OSError:
+                    return
+                made.append(conn)
+                if answer is not None:
+                    conn.sendall(answer)
+        threading.Thread(target=loop, daemon=True).start()
+        return sock.getsockname()[1]
+    yield serve(None), serve(b"HTTP/1.0 200 OK\r\nContent-Length: 5\r\n\r\nhello")
+    for sock in made:
+        sock.close()
+
+
+@pytest.mark.parametrize("address, said", [
+    ("silent", "did not answer within 2 s"), ("http", "answered, but not as a Dask scheduler"),
+    ("nonsense", "scheduler address 'nonsense'"), ("tcp://", "scheduler address 'tcp://'"),
+    ("http://127.0.0.1:80", "unknown address scheme 'http'")])
+def test_a_scheduler_address_that_is_no_answering_scheduler_is_one_line_within_the_timeout(tmp_path, fmus, servers,
+                                                                                           address, said):
+    import time
+    address = {"silent": f"tcp://127.0.0.1:{servers[0]}", "http": f"tcp://127.0.0.1:{servers[1]}"}.get(address, address)
+    file = _study(tmp_path, {"base": BASE, "experiment": {"stop": 0.05},
+                             "sweep": [{"name": "loss", "set": ["channel_*.loss_rate"], "values": [0.0, 0.1]}]})
+    env = {**os.environ, "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "2s"}
+    start = time.monotonic()
+    proc = subprocess.run([sys.executable, "-m", "orchestrator", "compare", str(file), "--scheduler", address,
+                           "--out", str(tmp_path / "out")], capture_output=True, text=True, env=env, timeout=120)
+    assert proc.returncode == 1 and said in proc.stderr, proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
+    assert time.monotonic() - start < 60
+
+
+def test_sizes_a_command_takes_are_bounded_before_anything_is_made(tmp_path):
+    from orchestrator.cli import MOST_JOBS
+    from teleopmodels.network import MOST_PACKETS
+
+    trace = subprocess.run([sys.executable, "-m", "orchestrator", "make-trace", str(tmp_path / "t.csv"),
+                            "--duration", "1e9", "--period", "1e-9"], capture_output=True, text=True, timeout=60)
+    assert trace.returncode == 2 and f"a trace holds 1 to {MOST_PACKETS}" in trace.stderr, trace.stderr
+    assert not (tmp_path / "t.csv").exists()
+    jobs = subprocess.run([sys.executable, "-m", "orchestrator", "compare", "paper", "--jobs", str(MOST_JOBS + 1)],
+                          capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    assert jobs.returncode == 2 and f"--jobs: at most {MOST_JOBS}" in jobs.stderr, jobs.stderr
+    runs = subprocess.run([sys.executable, "-m", "orchestrator", "bench", "paper", "--runs", "1000000"],
+                          capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    assert runs.returncode == 2 and "--runs: at most 1000" in runs.stderr, runs.stderr
+
+
+def test_a_trace_of_more_packets_than_a_trace_may_hold_is_refused(monkeypatch):
+    from teleopmodels import network
+    monkeypatch.setattr(network, "MOST_PACKETS", 3)
+    rows = "send_time,delay\n" + "".join(f"{k * 0.001:.3f},0.1\n" for k in range(4))
+    with pytest.raises(ValueError, match="t.csv: more than 3 packets"):
+        network.Trace.parse(rows, "t.csv")
+    assert len(network.Trace.parse(rows.rsplit("\n", 2)[0] + "\n", "t.csv").send_ns) == 3

@@ -182,3 +182,27 @@ def test_a_shared_package_outlives_the_folder_it_was_imported_from(tmp_path, fmu
                           env={**os.environ, "TMPDIR": str(tmp_path)})
     assert proc.returncode == 0, proc.stderr
     assert int(proc.stdout) > 10 and not list(tmp_path.iterdir())
+
+
+def test_a_study_whose_variants_bundle_different_code_under_one_name_is_refused_at_once(tmp_path, fmus):
+    """Whether both could run would depend on which variants shared a worker process:
+    refused before anything runs, in every layout."""
+    from orchestrator.scenario import ScenarioError
+    from orchestrator.study import load_study
+
+    def helper(text):
+        return lambda files: files.update({"resources/helper.py": text.encode()})
+
+    fmu = {k: _rezip(fmus["Operator"], tmp_path / f"{k}.fmu", helper(text)) for k, text in
+           (("A", "X = 1\n"), ("B", "X = 2\n"), ("Same", "X = 1\n"))}
+    base = str(PROJECT / "scenarios" / "paper_1ms.json")
+    variants = {"a": {"instances": {"operator": {"fmu": "A.fmu"}}},
+                "same": {"instances": {"operator": {"fmu": "Same.fmu"}}}}
+    (tmp_path / "ok.json").write_text(json.dumps({"base": base, "variants": variants}))
+    assert list(load_study(tmp_path / "ok.json").variants) == ["a", "same"]
+    variants["b"] = {"instances": {"operator": {"fmu": "B.fmu"}}}
+    (tmp_path / "mixed.json").write_text(json.dumps({"base": base, "variants": variants}))
+    with pytest.raises(ScenarioError) as err:
+        load_study(tmp_path / "mixed.json")
+    assert err.value.path == "$.variants.b" and "bundles Python code named 'helper'" in err.value.message
+    assert "in variant 'a' (instance 'operator')" in err.value.message and fmu["B"].is_file()

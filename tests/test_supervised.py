@@ -10,6 +10,7 @@ import subprocess
 import sys
 import time
 
+import pyarrow.parquet as pq
 import pytest
 
 from conftest import PROJECT
@@ -88,3 +89,58 @@ def test_sigterm_during_a_one_process_study_stops_the_study(tmp_path, fmus):
     assert json.loads((out / "first" / "run.json").read_text())["status"] == "complete"
     assert json.loads((out / "second" / "run.json").read_text())["status"] == "interrupted"
     assert not (out / "third").exists()  # the study did not go on
+
+
+def _faulty_study(tmp_path, probe, faults: dict[str, int]) -> tuple[list[str], dict, object]:
+    """A study of the paper's system with the faulty probe beside it, unconnected: one
+    variant per entry of ``faults`` (the probe's fault mode in that variant)."""
+    base = json.loads((PROJECT / "scenarios" / "paper_1ms.json").read_text())
+    # a fault after more than a second of wall time: the recorder has handed rows to the CSV
+    base["instances"]["probe"] = {"fmu": str(probe), "parameters": {"fault_time": 5.0}}
+    base["experiment"]["stop"] = 6.0
+    (tmp_path / "base.json").write_text(json.dumps(base))
+    variants = {name: {"instances": {"probe": {"parameters": {"fault": fault}}}} for name, fault in faults.items()}
+    (tmp_path / "study.json").write_text(json.dumps({"base": "base.json", "variants": variants}))
+    (tmp_path / "tmp").mkdir()
+    env = {**os.environ, "TMPDIR": str(tmp_path / "tmp")}  # where the study's worker makes its folder
+    argv = [sys.executable, "-m", "orchestrator", "compare", str(tmp_path / "study.json"), "--jobs", "1",
+            "--out", str(tmp_path / "out"), "--format", "csv"]
+    return argv, env, tmp_path / "out"
+
+
+def test_a_one_process_study_reports_a_variant_whose_fmu_crashes_or_exits_and_goes_on(tmp_path, probe, fmus):
+    argv, env, out = _faulty_study(tmp_path, probe, {"before": 0, "crash": FAULTS["segfault"],
+                                                     "exits": FAULTS["exit"], "after": 0})
+    proc = subprocess.run(argv, env=env, cwd=PROJECT, capture_output=True, text=True, timeout=300)
+    err = " ".join(proc.stderr.split())
+    assert proc.returncode == 1, err
+    assert "crash: WorkerDied: the run's process died of SIGSEGV (an FMU crashed)" in err, err
+    assert "exits: WorkerDied: the run's process exited with code 0 before the run ended" in err, err
+    rows = set(pq.read_table(out / "comparison.parquet").column("variant").to_pylist())
+    assert rows == {"before", "after"}  # the variants after the crash ran, in a fresh worker
+    for name, code in (("crash", -signal.SIGSEGV), ("exits", 0)):
+        record = json.loads((out / name / "run.json").read_text())
+        assert record["status"] == "failed" and record["exit"] == code
+        assert 0.0 < record["time_reached"] <= 5.0  # the rows recorded before the fault are kept
+        assert (out / name / "timeseries.csv").stat().st_size > 0
+    assert not list((tmp_path / "tmp").iterdir())  # the workers' temporary folders are gone
+
+
+def test_a_one_process_study_hung_in_an_fmu_ends_at_the_second_sigterm(tmp_path, probe, fmus):
+    argv, env, out = _faulty_study(tmp_path, probe, {"before": 0, "hangs": FAULTS["hang"], "after": 0})
+    proc = subprocess.Popen(argv, env=env, cwd=PROJECT, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and proc.poll() is None and not list((tmp_path / "tmp").glob("*/*_hangs")):
+        time.sleep(0.1)
+    time.sleep(4.0)  # into the hang of the second variant, at t = 5 s
+    proc.send_signal(signal.SIGTERM)
+    time.sleep(1.0)
+    assert proc.poll() is None  # forwarded: the worker cannot act on it inside fmi2DoStep
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=60)
+    err = " ".join(stderr.split())
+    assert proc.returncode == 143 and "the study was interrupted in variant hangs" in err, err
+    record = json.loads((out / "hangs" / "run.json").read_text())
+    assert record["status"] == "failed" and "after a second interrupt" in record["error"]
+    assert not (out / "after").exists()  # the study did not go on
+    assert not list((tmp_path / "tmp").iterdir())

@@ -157,6 +157,8 @@ class Trace:
                 raise ValueError(f"{name}, line {n}: send times must increase")
             send.append(s)
             delay.append(d)
+            if len(send) > MOST_PACKETS:
+                raise ValueError(f"{name}: more than {MOST_PACKETS} packets")
         if not send:
             raise ValueError(f"{name}: no rows")
         return cls(tuple(send), tuple(delay))
@@ -166,6 +168,12 @@ class Trace:
         (the first row before the trace starts); ``None`` if lost."""
         i = max(bisect_right(self.send_ns, send_ns) - 1, 0)
         return self.delay_ns[i]
+
+
+#: The most packets a trace may hold (a row a packet), and the most bytes its file may
+#: have: a trace is read whole when its channel initializes.
+MOST_PACKETS = 10_000_000
+MOST_TRACE_BYTES = 512 << 20
 
 
 #: Traces bundled with the models (and so inside every FMU): ``traces/<name>``.
@@ -185,6 +193,9 @@ def load_trace(name: str, bundled: Path = TRACES) -> Trace:
         raise ValueError("delay_kind trace replays a trace: set the parameter 'trace'")
     for path in (bundled / name, Path(name)):
         if path.is_file():
+            size = path.stat().st_size
+            if size > MOST_TRACE_BYTES:
+                raise ValueError(f"trace {path}: {size} bytes, more than a trace may have ({MOST_TRACE_BYTES})")
             return Trace.parse(path.read_text(), str(path))
     listed = ", ".join(sorted(p.name for p in bundled.glob("*.csv")))
     raise ValueError(f"trace '{name}' is neither a bundled trace ({listed}) nor a file")
@@ -307,14 +318,19 @@ def synthetic_trace(seed: int = 2026, duration: float = 30.0, period: float = 0.
     process (standard deviation 20 ms, time constant 2 s, kept above 0.05 s), plus
     gamma jitter (shape 2, scale 2 ms), and Gilbert-Elliott loss (good to bad 0.002,
     bad to good 0.25 per packet, 60 % lost in the bad state: bursts of about 4
-    packets, 0.5 % lost overall). Delays are written to the microsecond."""
+    packets, 0.5 % lost overall). Delays are written to the microsecond. At most
+    :data:`MOST_PACKETS` packets (:class:`ValueError`)."""
+    packets = round(duration / period)
+    if not 0 < packets <= MOST_PACKETS:
+        raise ValueError(f"a trace of {duration:g} s at one packet every {period:g} s has {packets} packets; "
+                         f"a trace holds 1 to {MOST_PACKETS}")
     rng = random.Random(seed)
     loss = Loss(LossKind.GILBERT_ELLIOTT, p=0.002, r=0.25, loss_good=0.0, loss_bad=0.6)
     jitter = Jitter(JitterKind.GAMMA, scale=0.002, shape=2.0)
     a = exp(-period / 2.0)
     wander, sigma = 0.0, 0.02
     lines = ["send_time,delay"]
-    for k in range(round(duration / period)):
+    for k in range(packets):
         wander = a * wander + sigma * (1.0 - a * a) ** 0.5 * rng.gauss(0.0, 1.0)
         lost, j = loss.lost(rng), jitter.draw(rng)
         delay = max(0.15 + wander, 0.05) + j
