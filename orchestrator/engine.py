@@ -114,7 +114,13 @@ class Engine:
         if self.client is not None:
             self.client.close()
         if self._cluster is not None:
-            self._cluster.close()
+            nanny = logging.getLogger("distributed.nanny")
+            level = nanny.level
+            nanny.setLevel(logging.ERROR)  # a worker stopped in a run is killed: no warning of it
+            try:
+                self._cluster.close()
+            finally:
+                nanny.setLevel(level)
 
     @property
     def dashboard(self) -> str | None:
@@ -125,10 +131,12 @@ class Engine:
             return None
         return self.client.dashboard_link
 
-    def run(self, tasks: Iterable[Task], report: Callable[[Progress], None] | None = None) -> Iterator[TaskResult]:
+    def run(self, tasks: Iterable[Task], report: Callable[[Progress], None] | None = None,
+            stop: Callable[[], bool] | None = None) -> Iterator[TaskResult]:
         """Run ``tasks``; yields each result as it completes (a variant that killed its
         workers: an error result saying :data:`DIED`), calling ``report`` at least
-        twice a second."""
+        twice a second; when ``stop()`` turns true, the tasks not finished are
+        cancelled and it returns."""
         from distributed import wait
         from distributed.client import FuturesCancelledError
 
@@ -145,6 +153,9 @@ class Engine:
                                        pure=False)] = task.name
         pending, done, failed = set(futures), 0, 0
         while pending:
+            if stop and stop():
+                self.client.cancel(list(pending))
+                return
             try:
                 finished = wait(pending, timeout=0.5, return_when="FIRST_COMPLETED").done
             except TimeoutError:  # distributed's wait raises when nothing finished in time

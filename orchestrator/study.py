@@ -39,7 +39,8 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from . import build, engine, enumerations, isolation, loops, names, study_folder, sweep, tasks, watched
+from . import (build, engine, enumerations, isolation, loops, names, study_folder, supervisor, sweep, tasks,
+               watched)
 from .files import locked
 from .algorithm import RunInterrupted
 from .scenario import ScenarioError, System, check_schema, from_document, read_json
@@ -395,10 +396,16 @@ def _run(study: Study, out: Path, jobs: int, overrides: Mapping[str, Any] | None
                                          "variants done before it are kept (and not run again); run it again to "
                                          "finish", worker.interrupts[0])
     elif todo:
-        with engine.Engine(min(jobs, len(todo)), scheduler) as eng:  # no idle workers started
+        # a signal stops the study within half a second: what finished is kept, the rest cancelled
+        with supervisor.forwarding(lambda: None) as interrupts, \
+                engine.Engine(min(jobs, len(todo)), scheduler) as eng:  # no idle workers started
             for r in eng.run(todo, report and (lambda p: report(engine.Progress(done, p.running, failed, total,
-                                                                                p.dashboard)))):
+                                                                                p.dashboard))),
+                             stop=lambda: bool(interrupts)):
                 keep(r)
+        if interrupts:
+            raise RunInterrupted(f"the study was interrupted: the {done} of {total} variants done are kept (and "
+                                 "not run again); run it again to finish", interrupts[0])
     if report:
         report(engine.Progress(done, 0, failed, total))
     return {name: results[name] for name in study.variants}

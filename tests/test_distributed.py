@@ -194,3 +194,24 @@ def test_bench_measures_a_studys_overhead_and_scaling(tmp_path, fmus):
     assert proc.returncode == 0, proc.stderr
     assert "one after the other" in proc.stdout and "the study on 2 local Dask workers" in proc.stdout
     assert "2 workers:" in proc.stdout and "times the throughput of 1" in proc.stdout
+
+
+def test_sigterm_during_a_study_on_dask_stops_it_keeping_what_finished(tmp_path, fmus):
+    study = tmp_path / "long.json"
+    study.write_text(json.dumps({"base": str(SCENARIOS / "paper_1ms.json"), "experiment": {"stop": 30.0},
+                                 "sweep": [{"name": "d", "set": ["channel_*.d0"],
+                                            "values": [0.2, 0.21, 0.22, 0.23, 0.24, 0.25]}]}))
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "orchestrator", "compare", str(study), "--jobs", "2", "--out",
+                             str(out)], cwd=PROJECT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and proc.poll() is None and not list(out.glob("*/metrics.json")):
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=120)
+    err = " ".join(stderr.split())
+    assert proc.returncode == 143 and "the study was interrupted: the" in err, err
+    done = [p.parent for p in out.glob("*/metrics.json")]
+    assert 1 <= len(done) < 6 and not (out / "comparison.csv").exists()
+    assert all(json.loads((d / "run.json").read_text())["status"] == "complete" for d in done)
+    assert "WARNING" not in stderr
