@@ -2,7 +2,9 @@
 
 By default an embedded ``LocalCluster``: ``jobs`` worker processes, one thread each
 (FMUs run inside their host's Python; a process per run keeps them apart), so one
-machine needs no set-up. With ``scheduler="tcp://HOST:PORT"`` the same tasks go to an
+machine needs no set-up; the workers' temporary files (FMUs unpacked, Dask's
+scratch space, what a worker that crashed inside an FMU left) go to a folder of the
+study's, removed when it ends. With ``scheduler="tcp://HOST:PORT"`` the same tasks go to an
 existing cluster (``dask scheduler`` and ``dask worker``, or dask-jobqueue on SLURM or
 PBS). Every task carries its scenario and FMUs (:mod:`.tasks`), so the workers need
 this package installed, not this checkout; each distinct FMU is scattered once.
@@ -21,6 +23,8 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import shutil
+import tempfile
 import time
 from dataclasses import dataclass
 from typing import Callable, Iterable, Iterator
@@ -95,8 +99,11 @@ class Engine:
         self.jobs, self.scheduler = jobs, scheduler
         self.client = None
         self._cluster = None
+        self._tmp = ""
+        self._config = None
 
     def __enter__(self) -> "Engine":
+        import dask.config
         from distributed import Client, LocalCluster
 
         if self.scheduler:
@@ -105,8 +112,13 @@ class Engine:
         else:
             # the workers' own errors stay quiet: when one dies (a crash in an FMU), its peers
             # log tracebacks of the transfers it broke, and the study reports the variant itself
+            # the workers' temporary files (unpacked FMUs) in a folder removed at the end, also
+            # what a worker that crashed in an FMU left there
+            self._tmp = tempfile.mkdtemp(prefix="teleop_dask_")
+            self._config = dask.config.set({"temporary-directory": self._tmp})  # the nannies' scratch space too
             self._cluster = LocalCluster(n_workers=self.jobs, threads_per_worker=1, processes=True,
-                                         dashboard_address=":0", silence_logs=logging.CRITICAL)
+                                         dashboard_address=":0", silence_logs=logging.CRITICAL,
+                                         env={"TMPDIR": self._tmp})
             self.client = Client(self._cluster)
         return self
 
@@ -121,6 +133,8 @@ class Engine:
                 self._cluster.close()
             finally:
                 nanny.setLevel(level)
+                self._config.__exit__(None, None, None)
+                shutil.rmtree(self._tmp, ignore_errors=True)
 
     @property
     def dashboard(self) -> str | None:

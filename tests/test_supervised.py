@@ -144,3 +144,15 @@ def test_a_one_process_study_hung_in_an_fmu_ends_at_the_second_sigterm(tmp_path,
     assert record["status"] == "failed" and "after a second interrupt" in record["error"]
     assert not (out / "after").exists()  # the study did not go on
     assert not list((tmp_path / "tmp").iterdir())
+
+
+@pytest.mark.slow
+def test_a_study_on_local_dask_workers_reports_a_crashing_variant_and_leaves_no_temporary_files(tmp_path, probe,
+                                                                                                fmus):
+    argv, env, out = _faulty_study(tmp_path, probe, {"before": 0, "crash": FAULTS["segfault"]})
+    argv[argv.index("--jobs") + 1] = "2"
+    proc = subprocess.run(argv, env=env, cwd=PROJECT, capture_output=True, text=True, timeout=600)
+    err = " ".join(proc.stderr.split())
+    assert proc.returncode == 1 and "crash: its worker process died" in err, err
+    assert json.loads((out / "before" / "run.json").read_text())["status"] == "complete"
+    assert not list((tmp_path / "tmp").iterdir())  # the workers' folders, FMUs unpacked there, are gone
