@@ -115,9 +115,9 @@ def compare(study: str | Path, *, jobs: int = 1, scheduler: str | None = None, s
     """Run a study (a file or a bundled name) as the ``compare`` command does, into
     ``out`` (default ``results/<study>/`` under the working folder), on ``jobs`` local
     Dask workers (1: one after the other in a watched worker process) or the cluster at
-    ``scheduler``; returns the comparison as a
-    pandas DataFrame, one row per variant that ran (``variant``, ``label``, its swept
-    values, the comparison columns, and ``folder``, where its results are)."""
+    ``scheduler``; returns the comparison as a pandas DataFrame, one row per variant
+    that ran (``variant``, ``label``, its swept values, the comparison columns, and
+    ``folder``, where its results are)."""
     import pandas as pd
 
     from .runner import results_folder

@@ -4,9 +4,9 @@ By default an embedded ``LocalCluster``: ``jobs`` worker processes, one thread e
 (FMUs run inside their host's Python; a process per run keeps them apart), so one
 machine needs no set-up; the workers' temporary files (FMUs unpacked, Dask's
 scratch space, what a worker that crashed inside an FMU left) go to a folder of the
-study's, removed when it ends. With ``scheduler="tcp://HOST:PORT"`` the same tasks go to an
-existing cluster (``dask scheduler`` and ``dask worker``, or dask-jobqueue on SLURM or
-PBS). Every task carries its scenario and FMUs (:mod:`.tasks`), so the workers need
+study's, removed when it ends. With ``scheduler="tcp://HOST:PORT"`` the same tasks go
+to an existing cluster (``dask scheduler`` and ``dask worker``, or dask-jobqueue on
+SLURM or PBS). Every task carries its scenario and FMUs (:mod:`.tasks`), so the workers need
 this package installed, not this checkout; each distinct FMU is scattered once.
 
 Before a study goes to ``scheduler``, :func:`check_scheduler` asks it who it is, within
