@@ -150,7 +150,7 @@ def test_a_study_starts_no_more_workers_than_it_has_variants_to_run(tmp_path, mo
         def __exit__(self, *exc):
             return False
 
-        def run(self, todo, report=None):
+        def run(self, todo, report=None, stop=None):
             return [tasks.run_task(t) for t in todo]
 
     monkeypatch.setattr(engine, "Engine", Inline)
