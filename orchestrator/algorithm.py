@@ -47,15 +47,16 @@ from __future__ import annotations
 import logging
 import time
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
 from teleopmodels.timebase import to_seconds
 
 from . import coupling, loops
-from .execution import Execution
+from .execution import Execution, settable
 from .layout import ValueLayout
+from .live_inputs import InputSource
 from .loops import ModelTerminated
 from .observers import Observer
 from .scenario import System
@@ -88,6 +89,8 @@ class RunStats:
     #: Wall time (s) of the stepping loop alone: the FMI calls, the loop, the observers'
     #: blocks; not instantiation, initialization or termination.
     loop_time: float = 0.0
+    #: A paced run's lag and achieved factor (:func:`.loops.pacing.summary`; None: unpaced).
+    realtime: dict | None = None
 
 
 def _timed(fn, name: str, totals: dict[str, float]):
@@ -107,10 +110,17 @@ class MasterAlgorithm:
     (:data:`orchestrator.loops.LOOPS`; ``auto`` picks ``native`` where it can be built);
     ``profile`` times every FMI call of the step loop per instance (slower: for
     ``bench``); ``dry`` steps with FMI calls that do nothing (the loop's own cost, for
-    ``bench``: the FMUs are instantiated and initialized, never stepped)."""
+    ``bench``: the FMUs are instantiated and initialized, never stepped); ``pace`` paces
+    the run to the wall clock (:mod:`.loops.pacing`); ``inputs`` sets unconnected
+    inputs between steps (:mod:`.live_inputs`), each change applied handed to
+    ``applied(ticks, changes)``; ``handover`` (s) is the longest wall time between two
+    hand-overs of rows to the observers."""
 
     def __init__(self, system: System, observers: Sequence[Observer] = (), profile: bool = False,
-                 loop: str = "auto", dry: bool = False) -> None:
+                 loop: str = "auto", dry: bool = False, pace: loops.Pace | None = None,
+                 inputs: InputSource | None = None,
+                 applied: Callable[[int, list[tuple[str, float]]], None] | None = None,
+                 handover: float = loops.HANDOVER_SECONDS) -> None:
         self.system = system
         self.observers = list(observers)
         self.profile, self.dry = profile, dry
@@ -120,8 +130,14 @@ class MasterAlgorithm:
         self.loop = loops.choose(loop)
         ex = system.experiment
         self._stepping = loops.Stepping(ex.start, ex.stop, ex.step, ex.min_step,
-                                        self.layout.events if ex.variable_step else [], ticks=ex.start)
+                                        self.layout.events if ex.variable_step else [], ticks=ex.start, pace=pace,
+                                        handover=handover)
         self._signal = 0
+        self.inputs, self._applied = inputs, applied
+        for name in sorted(inputs.names()) if inputs is not None else ():
+            settable(system, name)  # an input it cannot set is refused before the run
+        if inputs is not None and hasattr(inputs, "wake"):
+            inputs.wake = self._stepping.pause_at
 
     @property
     def ticks(self) -> int:
@@ -132,6 +148,11 @@ class MasterAlgorithm:
     def steps(self) -> int:
         """The steps taken so far (kept when a run fails)."""
         return self._stepping.steps
+
+    def realtime(self) -> dict | None:
+        """A paced run's lag and achieved factor so far (None: unpaced)."""
+        pace = self._stepping.pace
+        return None if pace is None else loops.pacing.summary(pace, self.system.experiment.start, self.ticks)
 
     def request_stop(self, signal: int = 0) -> None:
         """End the run after the step in progress (safe from a signal handler; the
@@ -166,6 +187,29 @@ class MasterAlgorithm:
                         casts_out.append(cast)
             plan.append((stage, fills, casts_in, sets, steps, gets, casts_out))
         return plan
+
+    def _step(self, execution: Execution, plan, block: loops.Block, fmu_time: dict | None) -> None:
+        """Step to the stop time (or a halt), pausing where inputs are due to set them."""
+        stepping = self._stepping
+        while True:
+            if self.inputs is not None:
+                self._take_inputs(execution)
+            loops.run(self.loop, plan, execution.values, stepping, block, fmu_time)
+            if self.inputs is None or stepping.ticks >= stepping.stop or stepping.halt.value:
+                return
+
+    def _take_inputs(self, execution: Execution) -> None:
+        """Set the inputs due at the point reached, and when the loop pauses next."""
+        changes = self.inputs.take(self.ticks)
+        for name, value in changes:
+            execution.set(name, value)
+        if changes and self._applied is not None:
+            self._applied(self.ticks, changes)
+        pause = self._stepping.pause_at
+        pause.value = loops.NEVER
+        due = self.inputs.due()  # after NEVER: a change pushed meanwhile lowers it again
+        if due != loops.NEVER:
+            pause.value = due
 
     def _initialize(self, execution: Execution) -> None:
         slaves, values = execution.slaves, execution.values
@@ -210,8 +254,7 @@ class MasterAlgorithm:
                 plan = self._stage_plan(execution, timed)
                 loop0 = time.perf_counter()
                 try:
-                    loops.run(self.loop, loops.dry(plan) if self.dry else plan, execution.values, self._stepping,
-                              block, fmu_time)
+                    self._step(execution, loops.dry(plan) if self.dry else plan, block, fmu_time)
                 except ModelTerminated as end:  # a normal end: every FMU is terminated below
                     LOG.info("%s", end)
                     ended_by = end
@@ -232,4 +275,5 @@ class MasterAlgorithm:
                         failures.append(exc)
                 if failures and error is None:
                     raise failures[0]
-        return RunStats(self.steps, time.perf_counter() - wall0, self.ticks, fmu_time, ended_by, loop_time)
+        return RunStats(self.steps, time.perf_counter() - wall0, self.ticks, fmu_time, ended_by, loop_time,
+                        self.realtime())

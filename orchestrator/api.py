@@ -25,6 +25,8 @@ import numpy as np
 from . import build, provenance
 from .analysis.metrics import MetricsObserver
 from .bundled import resolve
+from .live_inputs import InputSource, RecordedInputs, ScriptedInputs
+from .loops.pacing import Pace
 from .runner import _missing_as_null, columns, load_system, run_scenario, simulate, table_recorder
 from .scenario import System, from_document, read_json, with_overrides
 
@@ -85,26 +87,44 @@ def _system(scenario: str | Path | Mapping, stop: float | None, step: float | No
 
 def run(scenario: str | Path | Mapping, *, stop: float | None = None, step: float | None = None,
         parameters: Mapping[str, Any] | None = None, record: Sequence[str] | None = None,
-        out: str | Path | None = None, loop: str = "auto") -> Result:
+        out: str | Path | None = None, loop: str = "auto", realtime: float | None = None,
+        strict: float | None = None, inputs: InputSource | Sequence[tuple[float, str, float]] | None = None) -> Result:
     """Run ``scenario`` (a file, a bundled name or a document) with the stop time and
     nominal step (s) replaced where given, start values ``parameters``
     (``{"instance.variable": value}``, over the scenario's), the recorded outputs
-    ``record`` (glob patterns, replacing the scenario's), stepped by ``loop``; write the
-    result files into ``out`` when given (nothing is written otherwise). Bad input
-    raises :class:`~orchestrator.scenario.ScenarioError` naming the file and the JSON
-    path; a failed FMU call raises after the results so far are written."""
+    ``record`` (glob patterns, replacing the scenario's), stepped by ``loop``, paced at
+    ``realtime`` times the wall clock when given (failing past a lag of ``strict`` s:
+    :mod:`.loops.pacing`; the lag is in ``Result.provenance["realtime"]``), with
+    unconnected inputs set between steps by ``inputs`` (a source of :mod:`.live_inputs`,
+    or ``(time s, "instance.variable", value)`` changes, each at the first communication
+    point at or after its time); write the result files into ``out`` when given
+    (``inputs.csv`` and ``replay.json`` too, with inputs; nothing is written
+    otherwise). Bad input raises :class:`~orchestrator.scenario.ScenarioError` naming
+    the file and the JSON path; a failed FMU call raises after the results so far are
+    written."""
+    if strict is not None and realtime is None:
+        raise ValueError("strict bounds the lag of a paced run: give realtime too")
+    pace = Pace.of(realtime, strict) if realtime is not None else None
+    if inputs is not None and not hasattr(inputs, "take"):
+        inputs = ScriptedInputs(inputs)
     system = _system(scenario, stop, step, parameters, record)
     names = system.recording.columns
     recorder, table = table_recorder(system, names)
     if out is not None:
-        metrics, _ = run_scenario(system, Path(out), quiet=True, observers=[recorder], loop=loop, command=["api.run"])
+        metrics, _ = run_scenario(system, Path(out), quiet=True, observers=[recorder], loop=loop, command=["api.run"],
+                                  pace=pace, inputs=inputs)
         metrics = _missing_as_null(metrics) if metrics is not None else None
         record_ = json.loads((Path(out) / "run.json").read_text())
     else:
         observer = MetricsObserver(system) if system.analysis else None
-        simulate(system, observers=[recorder, *([observer] if observer else [])], loop=loop)
+        if inputs is None and system.inputs is not None:
+            inputs = RecordedInputs(system.inputs)
+        stats, _ = simulate(system, observers=[recorder, *([observer] if observer else [])], loop=loop, pace=pace,
+                            inputs=inputs)
         metrics = _missing_as_null(observer.result()) if observer else None
         record_ = provenance.provenance(system, ["api.run"])
+        if stats.realtime is not None:
+            record_["realtime"] = stats.realtime
     t, data = table.table()
     units = {c.name: c.unit for c in columns(system, names)}
     return Result(t, list(names), data, units, metrics, record_, Path(out) if out is not None else None)

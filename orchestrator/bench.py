@@ -128,6 +128,31 @@ def bench(system: System, runs: int, names: list[str], libcosim: bool = False) -
     return table, notes
 
 
+def bench_realtime(system: System, runs: int, names: list[str], rtf: float = 1.0) -> tuple[Table, list[str]]:
+    """``runs`` paced runs of ``system`` at ``rtf`` with each loop of ``names``,
+    interleaved: the medians of their lag statistics (:mod:`.loops.pacing`)."""
+    paced: dict[str, list[dict]] = {name: [] for name in names}
+    for _ in range(runs):
+        for name in names:
+            paced[name].append(simulate(system, loop=name, pace=loops.Pace.of(rtf))[0].realtime)
+    ex = system.experiment
+    table = Table(title=f"{system.file.name} paced at {rtf:g} times real time: {to_seconds(ex.stop - ex.start):g} s "
+                        f"simulated, steps of {to_seconds(ex.step) * 1e3:g} ms, {runs} runs each (medians)")
+    table.add_column("figure")
+    for name in names:
+        table.add_column(f"{name} loop", justify="right")
+    for label, key, scale, form in (("achieved real-time factor", "achieved_rtf", 1, "{:.4f}"),
+                                    ("lag, mean (ms)", "lag_mean_s", 1e3, "{:.3f}"),
+                                    ("lag, 99th percentile (ms)", "lag_p99_s", 1e3, "{:.3f}"),
+                                    ("lag, max (ms)", "lag_max_s", 1e3, "{:.3f}"),
+                                    ("late points", "late_points", 1, "{:.0f}"),
+                                    ("overruns", "overruns", 1, "{:.0f}"),
+                                    ("longest overrun (ms)", "longest_overrun_s", 1e3, "{:.3f}")):
+        table.add_row(label, *(form.format(scale * statistics.median(r[key] for r in paced[n])) for n in names))
+    points = paced[names[0]][0]["points"]
+    return table, [f"{points} points per run; a point is late when its step ended past its wall time"]
+
+
 def loops_to_time(choice: str) -> list[str]:
     """The loops ``--loop`` names: ``both`` is python and native (native only where it
     can be built; the log says why not)."""

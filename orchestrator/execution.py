@@ -7,7 +7,8 @@ with the experiment's start and stop time), sets its start values, and binds its
 connected inputs and read outputs to preallocated buffers: the outputs to the
 instance's slice of the value vector. Leaving it frees every instance that did not
 fail (see :class:`~orchestrator.slave.Slave`) and removes the folder, also after an
-error or an interrupt.
+error or an interrupt. Between steps, :meth:`Execution.set` writes an unconnected
+input or a tunable parameter (:func:`settable`).
 """
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 from fmpy import extract
+from fmpy.model_description import ScalarVariable
 
 from teleopmodels.timebase import to_seconds
 
@@ -27,6 +29,27 @@ from .scenario import System
 from .slave import Slave
 
 LOG = logging.getLogger("orchestrator")
+
+
+def settable(system: System, name: str) -> tuple[str, ScalarVariable]:
+    """The instance and variable of ``instance.variable`` when it can be set between
+    steps: an unconnected input or a tunable parameter, a Real, Integer, Enumeration or
+    Boolean (:class:`KeyError`, :class:`ValueError` or :class:`TypeError` saying why
+    not)."""
+    instance, dot, variable = name.partition(".")
+    inst = system.instances.get(instance)
+    if not dot or inst is None or variable not in inst.variables:
+        raise KeyError(f"'{name}' names no instance.variable of the system")
+    var = inst.variables[variable]
+    if any(c.destination == instance and c.input == variable for c in system.connections):
+        raise ValueError(f"'{name}' is a connected input: the master sets it from its connection at every step")
+    if not (var.causality == "input" or (var.causality == "parameter" and var.variability == "tunable")):
+        raise ValueError(f"'{name}' is a {var.variability} {var.causality}: only an unconnected input or a "
+                         "tunable parameter can be set between steps")
+    if var.type not in ("Real", "Integer", "Enumeration", "Boolean"):
+        raise TypeError(f"'{name}' is a {var.type}: Real, Integer, Enumeration and Boolean variables can be set "
+                        "between steps")
+    return instance, var
 
 
 class Execution:
@@ -70,6 +93,14 @@ class Execution:
                        [inst.variables[v].valueReference for v in out_names],
                        [inst.variables[v].type for v in out_names], self.values[offset:offset + len(out_names)])
             self.fills[name] = (inputs, sources)
+
+    def set(self, name: str, value: float | int | bool) -> None:
+        """Write ``name`` (:func:`settable`; an Enumeration by its value) before the next step."""
+        instance, var = settable(self.system, name)
+        fmu = self.slaves[instance]._fmu
+        setter, kind = {"Real": (fmu.setReal, float), "Integer": (fmu.setInteger, int),
+                        "Enumeration": (fmu.setInteger, int), "Boolean": (fmu.setBoolean, bool)}[var.type]
+        setter([var.valueReference], [kind(value)])
 
     def __exit__(self, *exc) -> None:
         for s in self.slaves.values():

@@ -63,4 +63,6 @@ def document(system: System) -> dict:
            "instances": instances, "connections": connections, "experiment": experiment, "recording": recording}
     if system.analysis is not None:
         doc["analysis"] = system.analysis
+    if system.inputs is not None:
+        doc["inputs"] = str(system.inputs)
     return doc

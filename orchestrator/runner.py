@@ -19,7 +19,7 @@ import threading
 import time
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator, Sequence
+from typing import Callable, Iterator, Sequence
 
 import numpy as np
 
@@ -31,6 +31,8 @@ from .analysis import figures
 from .analysis.metrics import MetricsObserver
 from .analysis.summary import print_summary, write_summary
 from .files import GrowingFile, clear, locked, write_atomically
+from .live_inputs import FILE as INPUTS_FILE, AppliedInputs, InputSource, RecordedInputs
+from .loops.pacing import Pace
 from .observers import Observer
 from .observers.progress import terminal_progress
 from .observers.recorder import Recorder
@@ -72,17 +74,18 @@ def table_recorder(system: System, names: Sequence[str]) -> tuple[Recorder, Tabl
 
 
 def simulate(system: System, progress: bool = False, profile: bool = False,
-             observers: Sequence[Observer] = (), loop: str = "auto", dry: bool = False) -> tuple[RunStats, Table]:
+             observers: Sequence[Observer] = (), loop: str = "auto", dry: bool = False,
+             pace: Pace | None = None, inputs: InputSource | None = None) -> tuple[RunStats, Table]:
     """Run the system with its recording kept in memory (no file written), stepped by
-    ``loop`` (:data:`orchestrator.loops.LOOPS`); ``observers`` watch it too; ``profile``
-    and ``dry`` as for :class:`~orchestrator.algorithm.MasterAlgorithm`. Returns the
-    run's figures and the recorded table."""
+    ``loop`` (:data:`orchestrator.loops.LOOPS`); ``observers`` watch it too; ``profile``,
+    ``dry``, ``pace`` and ``inputs`` as for :class:`~orchestrator.algorithm.MasterAlgorithm`.
+    Returns the run's figures and the recorded table."""
     recorder, table = table_recorder(system, system.recording.columns)
     watchers = [recorder, *observers]
     if progress:
         ex = system.experiment
         watchers.append(terminal_progress(system.file.stem, ex.start, ex.stop))
-    return MasterAlgorithm(system, watchers, profile=profile, loop=loop, dry=dry).run(), table
+    return MasterAlgorithm(system, watchers, profile=profile, loop=loop, dry=dry, pace=pace, inputs=inputs).run(), table
 
 
 @contextmanager
@@ -103,7 +106,9 @@ def _stop_on_signals(algorithm: MasterAlgorithm) -> Iterator[None]:
 
 #: What a run writes into its folder (and removes, from an earlier run, when it starts).
 RESULT_FILES = ("run.json", "resolved.json", "run.log", "metrics.json", "summary.txt", "energy.csv", "fig*_*.png",
-                "timeseries.*", ".reserve")
+                "timeseries.*", ".reserve", INPUTS_FILE, "replay.json")
+#: The scenario a run with input changes writes: its own, applying them again.
+REPLAY = "replay.json"
 #: Bytes a run holds in its results folder (``.reserve``) and gives back when it ends,
 #: so that a full disk still leaves room to say how it ended (run.json, metrics.json).
 RESERVE = 1 << 16
@@ -150,13 +155,22 @@ def _log_to(path: Path) -> logging.Handler:
 
 def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool = False,
                  observers: Sequence[Observer] = (), origin: dict | None = None,
-                 loop: str = "auto", command: Sequence[str] | None = None) -> tuple[dict | None, RunStats]:
+                 loop: str = "auto", command: Sequence[str] | None = None,
+                 pace: Pace | None = None, inputs: InputSource | None = None,
+                 handover: float = loops.HANDOVER_SECONDS,
+                 on_ready: Callable[[MasterAlgorithm], None] | None = None) -> tuple[dict | None, RunStats]:
     """Run, stepped by ``loop`` (:data:`orchestrator.loops.LOOPS`; either loop gives
     the same bytes), and write every result file into ``out``; returns the metrics
     (None if the scenario has no analysis section) and the run's figures. A failure or an interrupt
     propagates after every result of the steps so far is written. ``origin`` goes
     into run.json (where a scenario built by a study came from), and ``command`` (the
-    command line that asked for the run; default this process's). The observers and the
+    command line that asked for the run; default this process's). ``pace`` paces the run
+    to the wall clock (:mod:`.loops.pacing`; its lag goes into run.json's ``realtime``).
+    ``inputs`` (else the scenario's recorded ``inputs``) sets unconnected inputs between
+    steps (:mod:`.live_inputs`): every change applied goes into ``inputs.csv``, and
+    ``replay.json`` is the scenario that applies them again. ``handover`` (s) bounds
+    the wall time between two hand-overs of rows to the observers; ``on_ready`` gets the
+    master algorithm before it runs (to stop it from elsewhere). The observers and the
     algorithm are made first, so a scenario they cannot serve is refused before
     anything is written."""
     record = provenance.provenance(system, list(command or sys.argv))
@@ -180,12 +194,22 @@ def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool
             watchers.append(figure_recorder)
     watchers += observers
     if not quiet:
-        watchers.append(terminal_progress(system.file.stem, ex.start, ex.stop))
-    algorithm = MasterAlgorithm(system, watchers, loop=loop)
+        watchers.append(terminal_progress(system.file.stem, ex.start, ex.stop,
+                                          (lambda: _lag_note(algorithm.realtime())) if pace else None))
+    if inputs is None and system.inputs is not None:
+        inputs = RecordedInputs(system.inputs)
+    applied: list[AppliedInputs] = []
+    algorithm = MasterAlgorithm(system, watchers, loop=loop, pace=pace, inputs=inputs,
+                                applied=lambda ticks, changes: applied[0].write(ticks, changes), handover=handover)
     record["loop"] = algorithm.loop
+    if on_ready is not None:
+        on_ready(algorithm)
     with locked(out):
         clear(out, RESULT_FILES)  # nothing of an earlier run survives beside this one
         write_atomically(out / "resolved.json", json.dumps(resolved_doc, indent=1) + "\n")
+        if inputs is not None:
+            applied.append(AppliedInputs(out))
+            write_atomically(out / REPLAY, json.dumps(_replay(resolved_doc, ex.stop), indent=1) + "\n")
         handler = _log_to(out / "run.log")
         LOG.info("stepping loop: %s%s", algorithm.loop, loops.fallback_note(loop, algorithm.loop))
         try:
@@ -204,8 +228,24 @@ def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool
                 print_summary(result, stats.steps, stats.wall_time)
             return result, stats
         finally:
+            for file in applied:
+                file.close()
+            if applied and algorithm.ticks < ex.stop:  # ended early (a stop, a failure): replay as far
+                write_atomically(out / REPLAY, json.dumps(_replay(resolved_doc, algorithm.ticks), indent=1) + "\n")
             LOG.removeHandler(handler)
             handler.close()
+
+
+def _replay(resolved_doc: dict, stop: int) -> dict:
+    """The scenario that applies a run's recorded inputs again, up to the tick ``stop``."""
+    return {**resolved_doc, "inputs": INPUTS_FILE, "experiment": {**resolved_doc["experiment"], "stop": to_seconds(stop)}}
+
+
+def _lag_note(realtime: dict) -> str:
+    """A paced run's state for the progress line."""
+    achieved = realtime["achieved_rtf"]
+    return (f"(x{achieved:.2f} of x{realtime['rtf']:g}, " if achieved else "(") + \
+        f"lag p99 {1e3 * realtime['lag_p99_s']:.2f} ms, {realtime['overruns']} overruns)"
 
 
 def _run(algorithm: MasterAlgorithm, out: Path, record: dict, metrics: MetricsObserver | None) -> RunStats:
@@ -222,9 +262,11 @@ def _run(algorithm: MasterAlgorithm, out: Path, record: dict, metrics: MetricsOb
         reserve.unlink(missing_ok=True)
         status = "interrupted" if isinstance(exc, (RunInterrupted, KeyboardInterrupt)) else "failed"
         LOG.error("run %s: %s: %s", status, type(exc).__name__, exc, extra={"console": False})  # for run.log
-        write_atomically(out / "run.json", json.dumps(provenance.ended(
-            record, status, algorithm.steps, to_seconds(algorithm.ticks), time.perf_counter() - wall0, exc),
-            indent=2) + "\n")
+        ended = provenance.ended(record, status, algorithm.steps, to_seconds(algorithm.ticks),
+                                 time.perf_counter() - wall0, exc)
+        if algorithm.realtime() is not None:
+            ended["realtime"] = algorithm.realtime()
+        write_atomically(out / "run.json", json.dumps(ended, indent=2) + "\n")
         if metrics and metrics.started:
             _write_metrics(out, metrics)  # of the steps done
         raise
@@ -235,6 +277,8 @@ def _run(algorithm: MasterAlgorithm, out: Path, record: dict, metrics: MetricsOb
     if stats.ended_by:
         ended["terminated_by"] = {"instance": stats.ended_by.instance,
                                   "last_successful_time": stats.ended_by.last_successful_time}
+    if stats.realtime is not None:
+        ended["realtime"] = stats.realtime
     write_atomically(out / "run.json", json.dumps(ended, indent=2) + "\n")
     return stats
 

@@ -143,6 +143,8 @@ class System:
     experiment: Experiment
     recording: Recording
     analysis: dict | None
+    #: The recorded input changes the run applies (``inputs`` of the scenario), if any.
+    inputs: Path | None = None
 
 
 #: The outputs the metrics read from each analysis role (a controller's adaptive
@@ -555,4 +557,28 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
             if missing:
                 raise ScenarioError(file, path, f"the analysis needs the {role} '{name}' to have "
                                     f"{', '.join(missing)} (outputs; l1, l2 its link lengths)")
-    return System(file, doc.get("description", ""), instances, connections, experiment, recording, analysis)
+    system = System(file, doc.get("description", ""), instances, connections, experiment, recording, analysis)
+    if "inputs" in doc:
+        system = dataclasses.replace(system, inputs=_recorded_inputs(file, system, doc["inputs"]))
+    return system
+
+
+def _recorded_inputs(file: Path, system: System, name: str) -> Path:
+    """The inputs file ``name`` (relative to ``file``), every change of which sets a
+    variable the run can set between steps."""
+    from .execution import settable
+    from .live_inputs import RecordedInputs
+
+    path = (file.parent / name).resolve()
+    try:
+        recorded = RecordedInputs(path)
+    except OSError as exc:
+        raise ScenarioError(file, "$.inputs", f"'{name}': {exc.strerror or exc}") from None
+    except ValueError as exc:
+        raise ScenarioError(file, "$.inputs", str(exc)) from None
+    for variable in sorted(recorded.names()):
+        try:
+            settable(system, variable)
+        except (KeyError, ValueError, TypeError) as exc:
+            raise ScenarioError(file, "$.inputs", f"{path.name}: {exc.args[0]}") from None
+    return path

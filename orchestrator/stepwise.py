@@ -31,7 +31,8 @@ from teleopmodels.timebase import to_seconds
 from . import enumerations, loops
 from .algorithm import MasterAlgorithm
 from .analysis.metrics import MetricsObserver
-from .execution import Execution
+from .execution import Execution, settable
+from .loops.pacing import Pace
 from .runner import _missing_as_null, columns, table_recorder
 from .scenario import ticks as to_ticks
 
@@ -50,20 +51,24 @@ class SavedState:
 
 class Simulation:
     """A scenario (a file, a bundled name or a document; ``stop``, ``step``,
-    ``parameters`` and ``record`` as for :func:`orchestrator.run`) to step from Python."""
+    ``parameters``, ``record``, ``realtime`` and ``strict`` as for
+    :func:`orchestrator.run`) to step from Python. Paced, simulated time never runs
+    ahead of the wall clock (times the factor) from the first step on."""
 
     def __init__(self, scenario: str | Path | Mapping, *, stop: float | None = None, step: float | None = None,
                  parameters: Mapping[str, Any] | None = None, record: Sequence[str] | None = None,
-                 loop: str = "auto") -> None:
+                 loop: str = "auto", realtime: float | None = None, strict: float | None = None) -> None:
         from .api import _system
 
+        if strict is not None and realtime is None:
+            raise ValueError("strict bounds the lag of a paced run: give realtime too")
+        pace = Pace.of(realtime, strict) if realtime is not None else None
         self.system = _system(scenario, stop, step, parameters, record)
         recorder, self._table = table_recorder(self.system, self.system.recording.columns)
         self._metrics = MetricsObserver(self.system) if self.system.analysis else None
         self._algorithm = MasterAlgorithm(self.system, [recorder, *([self._metrics] if self._metrics else [])],
-                                          loop=loop)
+                                          loop=loop, pace=pace)
         self._execution: Execution | None = None
-        self._connected = {(c.destination, c.input) for c in self.system.connections}
 
     def __enter__(self) -> "Simulation":
         return self
@@ -75,6 +80,11 @@ class Simulation:
     def time(self) -> float:
         """The simulation time reached (s)."""
         return to_seconds(self._algorithm.ticks)
+
+    @property
+    def realtime(self) -> dict | None:
+        """A paced simulation's lag and achieved factor so far (None: unpaced)."""
+        return self._algorithm.realtime()
 
     def initialize(self) -> None:
         """Instantiate and initialize every FMU (the master's initialization sweeps)."""
@@ -135,23 +145,13 @@ class Simulation:
         """Write an unconnected input or a tunable parameter before the next step (an
         Enumeration by its item's name or value)."""
         self._alive()
-        instance, var = self._variable(name)
-        if (instance, var.name) in self._connected:
-            raise ValueError(f"'{name}' is a connected input: the master sets it from its connection at every step")
-        if not (var.causality == "input" or (var.causality == "parameter" and var.variability == "tunable")):
-            raise ValueError(f"'{name}' is a {var.variability} {var.causality}: only an unconnected input or a "
-                             "tunable parameter can be set between steps")
-        fmu = self._execution.slaves[instance]._fmu
-        setter = {"Real": (fmu.setReal, float), "Integer": (fmu.setInteger, int), "Enumeration": (fmu.setInteger, int),
-                  "Boolean": (fmu.setBoolean, bool)}.get(var.type)
-        if setter is None:
-            raise TypeError(f"'{name}' is a {var.type}: set writes Real, Integer, Enumeration and Boolean variables")
+        _, var = settable(self.system, name)
         if var.type == "Enumeration":
             try:
                 value = enumerations.value_of(var, value)
             except ValueError as exc:
                 raise ValueError(f"'{name}' {exc}") from None
-        setter[0]([var.valueReference], [setter[1](value)])
+        self._execution.set(name, value)
 
     def save_state(self) -> SavedState:
         """The state of the whole system now (see the module doc)."""

@@ -295,7 +295,8 @@ def variant_system(study: Study, variant: Variant) -> System:
 
 def pack(study: Study, variant: Variant, overrides: Mapping[str, Any], loop: str, code: str,
          files: dict[Path, tuple[bytes, str]] | None = None) -> Task:
-    """The task of one variant (its scenario with every FMU packed in), the results in
+    """The task of one variant (its scenario with every FMU packed in, and the recorded
+    inputs it applies, if any), the results in
     Parquet as well as the study's formats, and the cache key of its content in
     ``origin["key"]``: the document, the FMUs' bytes, the overrides and this code (whose
     digest is ``origin["code"]``: a worker of other code refuses the task).
@@ -312,12 +313,18 @@ def pack(study: Study, variant: Variant, overrides: Mapping[str, Any], loop: str
         packed = tasks.packed_name(inst.fmu, sha256)
         doc["instances"][name]["fmu"] = packed
         fmus[packed], digests[packed] = data, sha256
+    attachments = {}
+    if system.inputs is not None:  # a recorded run's inputs travel with the task, named by content
+        data = system.inputs.read_bytes()
+        name = tasks.packed_name(system.inputs, tasks.digest(data))
+        doc["inputs"], attachments[name], digests[name] = name, data, tasks.digest(data)
     given = {k: v for k, v in overrides.items() if v is not None}
     given["formats"] = list(dict.fromkeys([*(given.get("formats") or system.recording.formats), "parquet"]))
     key = hashlib.sha256(json.dumps({"document": doc, "fmus": digests, "overrides": given, "code": code},
                                     sort_keys=True).encode()).hexdigest()
     origin = {"study": str(study.file), "variant": variant.name, "key": key, "code": code}
-    return Task(variant.name, doc, fmus, given, loop, origin, (variant.base or study.base).name, list(sys.argv))
+    return Task(variant.name, doc, fmus, given, loop, origin, (variant.base or study.base).name, list(sys.argv),
+                attachments)
 
 
 def _cached(out: Path, task: Task) -> VariantResult | None:

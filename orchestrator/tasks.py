@@ -51,6 +51,8 @@ class Task:
     file_name: str = "scenario.json"
     #: The command line that asked for the run (run.json's ``command``).
     command: list = field(default_factory=list)
+    #: Files the document names beside it (its recorded ``inputs``): name -> bytes.
+    attachments: dict[str, bytes] = field(default_factory=dict)
 
 
 @dataclass
@@ -141,6 +143,8 @@ def run_task(task: Task, fmus: Mapping[str, bytes] | None = None) -> TaskResult:
             inst["fmu"] = str(folder / inst["fmu"])
         file = work / task.file_name
         write_atomically(file, json.dumps(task.document, indent=1) + "\n")
+        for name, data in task.attachments.items():
+            write_atomically(work / name, data)
         system = with_overrides(from_document(file, doc, lambda name: None), **task.overrides)
         columns = [f"{system.analysis[side]['controller']}.{signal}[{j}]" for side, signal, j in SERIES]
         recorder, table = table_recorder(system, columns)

@@ -20,9 +20,13 @@ either. ``auto`` (the default) is ``native`` where it can be built, else ``pytho
 A loop hands the observers its rows in blocks (:class:`Block`): after every step the
 tick and the whole value vector become one row, and the block goes to every
 observer's ``on_steps`` when it holds :data:`BLOCK` rows, when :data:`HANDOVER_SECONDS`
-of wall time have passed since the last hand-over (read every 64 steps), and when the
+(or the run's ``Stepping.handover``: a live console asks for more) of wall time have
+passed since the last hand-over (read every 64 steps), and when the
 loop ends for any reason (stop time, interrupt, failed call), before that is
 reported. So the observers never make the loop return to Python per step.
+
+A paced run (:mod:`.pacing`) holds each communication point back until its wall
+time, in either loop (the C loop without returning to Python).
 """
 from __future__ import annotations
 
@@ -33,6 +37,8 @@ from typing import Sequence
 
 import numpy as np
 
+from .pacing import Pace
+
 LOG = logging.getLogger("orchestrator")
 
 #: The loops a run can use (``auto`` picks one, see the module doc).
@@ -41,6 +47,8 @@ LOOPS = ("auto", "python", "native")
 BLOCK = 4096
 #: Longest wall time (s) between two hand-overs of rows to the observers.
 HANDOVER_SECONDS = 0.5
+#: A ``pause_at`` that no run reaches.
+NEVER = (1 << 63) - 1
 
 
 class ModelTerminated(Exception):
@@ -61,7 +69,10 @@ class Stepping:
     nominal ``step`` and ``min_step`` (ticks), the value-vector entries of the
     ``next_event_time`` outputs that shorten a step (``events``; empty: the nominal
     grid only), the flag that ends the run after the step in progress (``halt``, set
-    from a signal handler), and the tick reached and the steps taken so far."""
+    from a signal handler), the tick reached and the steps taken so far, the
+    real-time pacing (:class:`.pacing.Pace`; None: as fast as it goes), and the tick
+    at whose first point at or after it the loop returns (``pause_at``: live inputs are
+    due there; another thread may lower it)."""
 
     start: int
     stop: int
@@ -71,6 +82,10 @@ class Stepping:
     halt: ctypes.c_int32 = field(default_factory=ctypes.c_int32)
     ticks: int = 0
     steps: int = 0
+    pace: "Pace | None" = None
+    pause_at: ctypes.c_int64 = field(default_factory=lambda: ctypes.c_int64(NEVER))
+    #: Longest wall time (s) between two hand-overs of rows to the observers.
+    handover: float = HANDOVER_SECONDS
 
 
 class Block:
@@ -139,8 +154,8 @@ def fallback_note(asked: str, chosen: str) -> str:
 
 
 def run(name: str, plan, values: np.ndarray, stepping: Stepping, block: Block, profile: dict | None) -> None:
-    """Step with the loop ``name`` (``python`` or ``native``) until the stop time, a halt
-    or a failure (raised: :class:`~orchestrator.slave.SlaveError`,
+    """Step with the loop ``name`` (``python`` or ``native``) until the stop time, a halt,
+    the first point at or after ``stepping.pause_at``, or a failure (raised: :class:`~orchestrator.slave.SlaveError`,
     :class:`ModelTerminated`); ``profile`` (instance -> s), when
     given, gathers the time inside each instance's calls."""
     if name == "native":

@@ -2,7 +2,8 @@
  *
  * Python builds the plan of one step (the operations of every stage, in order) once,
  * from the same tuples the reference loop runs, and calls teleop_steps() for each block
- * of communication points. The loop returns to Python when the block of rows is full,
+ * of communication points; a paced run waits for each point's wall time here, in C
+ * (pace_point). The loop returns to Python when the block of rows is full,
  * when its wall-time budget is spent (so that observers see rows at least that often),
  * at the stop time, when asked to halt, or at the first FMI call whose status is worse
  * than fmi2Warning (Python then names the instance, the call and the time).
@@ -12,7 +13,7 @@
  * and an announced event time becomes a tick by the exact rule of
  * teleopmodels.timebase.ticks_at_or_after, in 128-bit integers.
  */
-#define _POSIX_C_SOURCE 199309L /* clock_gettime */
+#define _POSIX_C_SOURCE 200112L /* clock_gettime, clock_nanosleep */
 #include <math.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -26,6 +27,23 @@ typedef int (*Transfer)(void *component, const unsigned *vr, size_t n, void *val
 typedef int (*DoStep)(void *component, double t, double h, int no_set_prior_state);
 
 enum { OP_FILL, OP_CAST_IN, OP_SET, OP_STEP, OP_GET, OP_CAST_OUT };
+
+/* Real-time pacing: the layout and the rules of orchestrator/loops/pacing.py. */
+#define PACE_FLOOR 1e-7
+#define PACE_PER_DECADE 100
+#define PACE_BINS (1 + 10 * PACE_PER_DECADE)
+typedef struct {
+    double rtf, strict;
+    int32_t started, in_overrun;
+    double wall0;
+    int64_t points;
+    double lag_sum, lag_max;
+    int64_t late, overruns;
+    double overrun_due, longest_overrun, last_wall;
+    int64_t behind_tick;
+    double behind_by;
+    int64_t histogram[PACE_BINS];
+} Pace;
 
 /* One operation of a step; the layout matches orchestrator/loops/native.py. */
 typedef struct {
@@ -51,8 +69,12 @@ typedef struct {
     int64_t n_ops;
     /* set (to non-zero) from Python to end after the step in progress */
     volatile int32_t *halt;
+    /* return after the first step that reaches this tick (live inputs are due there) */
+    volatile int64_t *pause_at;
     /* seconds spent in each instance's FMI calls, or NULL (not profiled) */
     double *profile;
+    /* real-time pacing, or NULL (as fast as it goes) */
+    Pace *pace;
     /* the state: the tick reached, the steps taken */
     int64_t ticks, steps;
     /* the failed call: its operation, status and the time it names (s); the step's length (s) */
@@ -61,13 +83,69 @@ typedef struct {
     double failed_time, failed_h;
 } Loop;
 
-enum { GOING = 0, STOPPED = 1, HALTED = 2, FAILED = 3 };
+enum { GOING = 0, STOPPED = 1, HALTED = 2, FAILED = 3, BEHIND = 4, PAUSED = 5 };
 
 static double seconds_now(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* pacing.wait: hold the point `tick` back until its wall time, then record its lag; 0
+ * when a strict bound is passed. */
+static int pace_point(Pace *p, int64_t start, int64_t tick, volatile int32_t *halt)
+{
+    double now = seconds_now();
+    if (!p->started) {
+        p->started = 1;
+        p->wall0 = now;
+    }
+    const double due = p->wall0 + (double)(tick - start) / (double)TICKS_PER_SECOND / p->rtf;
+    const int late = now > due;
+    if (!late) {
+        struct timespec ts;
+        ts.tv_sec = (time_t)due;
+        ts.tv_nsec = (long)((due - (double)ts.tv_sec) * 1e9);
+        if (ts.tv_nsec >= 1000000000L) {
+            ts.tv_sec += 1;
+            ts.tv_nsec -= 1000000000L;
+        }
+        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) != 0 && !*halt)
+            ; /* woken by a signal that asks for no halt: sleep on */
+        now = seconds_now();
+    }
+    const double lag = now > due ? now - due : 0.0;
+    p->points += 1;
+    p->lag_sum += lag;
+    if (lag > p->lag_max)
+        p->lag_max = lag;
+    int bin = 0;
+    if (lag > PACE_FLOOR) {
+        bin = 1 + (int)(PACE_PER_DECADE * log10(lag / PACE_FLOOR));
+        if (bin > PACE_BINS - 1)
+            bin = PACE_BINS - 1;
+    }
+    p->histogram[bin] += 1;
+    if (late) {
+        p->late += 1;
+        if (!p->in_overrun) {
+            p->in_overrun = 1;
+            p->overruns += 1;
+            p->overrun_due = due;
+        }
+        if (now - p->overrun_due > p->longest_overrun)
+            p->longest_overrun = now - p->overrun_due;
+    } else {
+        p->in_overrun = 0;
+    }
+    p->last_wall = now;
+    if (p->strict > 0 && lag > p->strict) {
+        p->behind_tick = tick;
+        p->behind_by = lag;
+        return 0;
+    }
+    return 1;
 }
 
 /* teleopmodels.timebase.ticks_at_or_after: the first tick at or after `seconds`, or the
@@ -196,9 +274,11 @@ static int64_t next_point(const Loop *L)
 }
 
 /* Steps until `max_rows` communication points are done, `budget` seconds of wall time
- * have passed (read every 64 steps), the stop time, a halt or a failure. After each
- * step, its tick and the value vector are row r of `ticks` and `rows` (max_rows x
- * n_values). Returns GOING, STOPPED, HALTED or FAILED; *done is the rows written. */
+ * have passed (read every 64 steps), the stop time, a halt, a failure or (paced, with a
+ * strict bound) a lag past the bound, or the first point at or after *pause_at. After
+ * each step, its tick and the value vector are row r of `ticks` and `rows` (max_rows x
+ * n_values). Returns GOING, STOPPED, HALTED, FAILED, BEHIND or PAUSED; *done is the
+ * rows written. */
 int teleop_steps(Loop *L, int64_t *ticks, double *rows, int64_t max_rows, double budget, int64_t *done)
 {
     const double deadline = seconds_now() + budget;
@@ -219,11 +299,20 @@ int teleop_steps(Loop *L, int64_t *ticks, double *rows, int64_t max_rows, double
             state = FAILED;
             break;
         }
+        const int on_time = L->pace ? pace_point(L->pace, L->start, next, L->halt) : 1;
         L->ticks = next;
         L->steps += 1;
         ticks[r] = next;
         memcpy(rows + (size_t)r * (size_t)L->n_values, L->values, width);
         r += 1;
+        if (!on_time) {
+            state = BEHIND;
+            break;
+        }
+        if (next >= *L->pause_at && next < L->stop) {
+            state = PAUSED;
+            break;
+        }
         if (!(r & 63) && seconds_now() >= deadline)
             break;
     }

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import cache
-from . import BLOCK, HANDOVER_SECONDS, Block, Stepping
+from . import BLOCK, Block, Stepping, pacing
 from .reference import step_failed
 
 SOURCE = Path(__file__).with_name("native.c")
@@ -35,7 +35,7 @@ def _folder() -> Path:
 #: The C loop's operation kinds (``enum`` in native.c).
 FILL, CAST_IN, SET, STEP, GET, CAST_OUT = range(6)
 #: What ``teleop_steps`` returns.
-GOING, STOPPED, HALTED, FAILED = range(4)
+GOING, STOPPED, HALTED, FAILED, BEHIND, PAUSED = range(6)
 
 
 class _Op(ctypes.Structure):
@@ -48,7 +48,9 @@ class _Loop(ctypes.Structure):
     _fields_ = [("start", ctypes.c_int64), ("stop", ctypes.c_int64), ("step", ctypes.c_int64),
                 ("min_step", ctypes.c_int64), ("values", ctypes.c_void_p), ("n_values", ctypes.c_int64),
                 ("events", ctypes.c_void_p), ("n_events", ctypes.c_int64), ("ops", ctypes.c_void_p),
-                ("n_ops", ctypes.c_int64), ("halt", ctypes.c_void_p), ("profile", ctypes.c_void_p),
+                ("n_ops", ctypes.c_int64), ("halt", ctypes.c_void_p), ("pause_at", ctypes.c_void_p),
+                ("profile", ctypes.c_void_p),
+                ("pace", ctypes.c_void_p),
                 ("ticks", ctypes.c_int64), ("steps", ctypes.c_int64), ("failed_op", ctypes.c_int64),
                 ("status", ctypes.c_int32), ("failed_time", ctypes.c_double), ("failed_h", ctypes.c_double)]
 
@@ -186,13 +188,13 @@ def run(plan, values: np.ndarray, s: Stepping, block: Block, profile: dict | Non
     spent = (ctypes.c_double * max(len(names), 1))() if profile is not None else None
     loop = _Loop(start=s.start, stop=s.stop, step=s.step, min_step=s.min_step, values=values.ctypes.data,
                  n_values=len(values), events=events.ctypes.data, n_events=len(events), ops=ctypes.addressof(ops),
-                 n_ops=len(ops), halt=ctypes.addressof(s.halt), profile=ctypes.addressof(spent) if spent else None,
-                 ticks=s.ticks, steps=s.steps)
+                 n_ops=len(ops), halt=ctypes.addressof(s.halt), pause_at=ctypes.addressof(s.pause_at), profile=ctypes.addressof(spent) if spent else None,
+                 pace=ctypes.addressof(s.pace) if s.pace is not None else None, ticks=s.ticks, steps=s.steps)
     done = ctypes.c_int64()
     rows, ticks = block.rows.ctypes.data, block.ticks.ctypes.data
     try:
         while True:
-            state = lib.teleop_steps(ctypes.byref(loop), ticks, rows, BLOCK, HANDOVER_SECONDS, ctypes.byref(done))
+            state = lib.teleop_steps(ctypes.byref(loop), ticks, rows, BLOCK, s.handover, ctypes.byref(done))
             s.ticks, s.steps = loop.ticks, loop.steps
             block.deliver(done.value)
             if state == FAILED:
@@ -200,6 +202,8 @@ def run(plan, values: np.ndarray, s: Stepping, block: Block, profile: dict | Non
                 if kind == STEP:
                     step_failed(slave, loop.status, loop.failed_time, loop.failed_h)
                 slave.fail(name, loop.status, loop.failed_time)
+            if state == BEHIND:
+                raise pacing.behind(s.pace)
             if state != GOING:
                 return
     finally:

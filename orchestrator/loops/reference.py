@@ -3,7 +3,8 @@
 Per communication step: the next communication point (the nominal grid, or an
 earlier announced event, at least ``min_step`` on unless that passes the stop time);
 then per stage the input fills, the casts in, the sets, the steps, the gets and the
-casts out, each call's status checked; then the row. The native loop
+casts out, each call's status checked; then, paced, the wait for the point's wall
+time (:func:`.pacing.wait`); then the row. The native loop
 (``native.c``) is this loop in C, and must stay so.
 """
 from __future__ import annotations
@@ -14,7 +15,7 @@ import numpy as np
 
 from teleopmodels.timebase import TICKS_PER_SECOND, ticks_at_or_after
 
-from . import BLOCK, HANDOVER_SECONDS, Block, ModelTerminated, Stepping
+from . import BLOCK, Block, ModelTerminated, Stepping, pacing
 
 #: The FMI 2.0 status fmi2Discard: a step not done, or (with fmi2Terminated) a model's end.
 FMI2_DISCARD = 2
@@ -33,11 +34,12 @@ def run(plan, values: np.ndarray, s: Stepping, block: Block) -> None:
     take = values.take  # the method: numpy's module-level take adds a Python layer
     copyto = np.copyto
     events = s.events or None
-    start, stop, step, min_step, halt = s.start, s.stop, s.step, s.min_step, s.halt
+    start, stop, step, min_step, halt, pace, pause_at = s.start, s.stop, s.step, s.min_step, s.halt, s.pace, s.pause_at
     block_ticks, block_rows = block.ticks, block.rows
     ticks, steps, r = s.ticks, s.steps, 0
     last_event, event_tick = None, None
-    deadline = clock() + HANDOVER_SECONDS
+    handover = s.handover
+    deadline = clock() + handover
     try:
         while ticks < stop and not halt.value:
             nxt = min(start + ((ticks - start) // step + 1) * step, stop)
@@ -69,13 +71,18 @@ def run(plan, values: np.ndarray, s: Stepping, block: Block) -> None:
                         slave.fail(name, status, t + h)
                 for dst, src in casts_out:
                     copyto(dst, src, casting="unsafe")
+            on_time = pace is None or pacing.wait(pace, start, nxt)
             ticks = nxt
             steps += 1
             block_ticks[r] = ticks
             block_rows[r] = values
             r += 1
+            if not on_time:
+                raise pacing.behind(pace)
+            if ticks >= pause_at.value and ticks < stop:
+                break
             if r == BLOCK or (not r & 63 and clock() >= deadline):
-                n, r, deadline = r, 0, clock() + HANDOVER_SECONDS  # reset first: a failed hand-over is not redone
+                n, r, deadline = r, 0, clock() + handover  # reset first: a failed hand-over is not redone
                 block.deliver(n)
     finally:
         s.ticks, s.steps = ticks, steps

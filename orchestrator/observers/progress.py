@@ -41,10 +41,11 @@ class Progress:
 
 class TerminalBar:
     """A rich progress bar on standard error when it is a terminal, shown once the run
-    has taken a second (short runs print nothing); a ``report`` for :class:`Progress`."""
+    has taken a second (short runs print nothing); a ``report`` for :class:`Progress`.
+    ``note()``, when given, is shown after the label (a paced run's lag)."""
 
-    def __init__(self, label: str, stop_seconds: float) -> None:
-        self._label, self._end = label, stop_seconds
+    def __init__(self, label: str, stop_seconds: float, note: Callable[[], str] | None = None) -> None:
+        self._label, self._end, self._note = label, stop_seconds, note
         self._enabled = sys.stderr.isatty()
         self._t0 = time.perf_counter()
         self._progress = None
@@ -62,14 +63,15 @@ class TerminalBar:
                                           TimeRemainingColumn(), transient=True)
             self._progress.start()
             self._task = self._progress.add_task(self._label, total=1.0, end=self._end)
-        self._progress.update(self._task, completed=fraction)
+        label = f"{self._label} {self._note()}" if self._note else self._label
+        self._progress.update(self._task, completed=fraction, description=label)
 
     def close(self) -> None:
         if self._progress is not None:
             self._progress.stop()
 
 
-def terminal_progress(label: str, start: int, stop: int) -> Progress:
-    """The :class:`Progress` of a run shown as a :class:`TerminalBar`."""
-    bar = TerminalBar(label, to_seconds(stop))
+def terminal_progress(label: str, start: int, stop: int, note: Callable[[], str] | None = None) -> Progress:
+    """The :class:`Progress` of a run shown as a :class:`TerminalBar` (with ``note()``)."""
+    bar = TerminalBar(label, to_seconds(stop), note)
     return Progress(start, stop, bar, bar.close)
