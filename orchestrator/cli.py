@@ -21,6 +21,7 @@ from .analysis.summary import console_for_output
 from .bench import BenchError, bench, loops_to_time
 from .build import BuildError
 from .files import FolderInUse, write_atomically
+from .loops.pacing import FellBehind, Pace
 from .runner import load_system, results_folder, run_scenario
 from .scenario import ScenarioError, with_overrides
 from .slave import SlaveError
@@ -80,6 +81,9 @@ def _recording_args(p: argparse.ArgumentParser) -> None:
                    help=f"result formats, comma-separated, from {', '.join(writers.FORMATS)} (default: the scenario's, else csv)")
 
 
+#: The lag (s) a ``--strict`` paced run may have when ``--strict`` gives none: three frames
+#: of a 30 Hz display.
+STRICT_LAG = 0.1
 #: The most local worker processes a study starts (four per core), and the most timed
 #: runs a bench takes.
 MOST_JOBS = 4 * (os.cpu_count() or 1)
@@ -107,6 +111,26 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     run.add_argument("--quiet", action="store_true", help="no progress bar, no summary table")
     _loop_arg(run)
+    paced = run.add_argument_group("real-time pacing (simulated time never ahead of the wall clock times the factor)")
+    paced.add_argument("--realtime", action="store_true", help="pace the run to the wall clock")
+    paced.add_argument("--rtf", type=_positive(float), metavar="X",
+                       help="the real-time factor: simulated seconds per wall second (default 1; implies --realtime)")
+    paced.add_argument("--strict", type=_positive(float), nargs="?", const=STRICT_LAG, metavar="LAG",
+                       help=f"end the run as failed when it lags the clock by more than LAG s (default {STRICT_LAG}; "
+                            "implies --realtime)")
+    lv = sub.add_parser("live", help="drive the master from a browser: serve a console on 127.0.0.1 and run the "
+                                     "scenario paced to the wall clock when the page presses Start")
+    lv.add_argument("scenario", type=_scenario_path, help="scenario JSON file (with an analysis section), or a "
+                                                          "bundled scenario's name")
+    lv.add_argument("--stop", type=float, help="override the stop time (s)")
+    lv.add_argument("--step", type=float, help="override the nominal communication step (s)")
+    lv.add_argument("--rtf", type=_positive(float), default=1.0, metavar="X",
+                    help="the real-time factor (default 1)")
+    lv.add_argument("--out", type=Path, help="results folder (default results/<scenario name>)")
+    lv.add_argument("--host", default="127.0.0.1",
+                    help="the address to listen on (default 127.0.0.1; any other is reachable by others: a warning)")
+    lv.add_argument("--port", type=int, default=0, help="the port (default: a free one)")
+    _loop_arg(lv)
     cmp = sub.add_parser("compare", help="run a comparison study and write results/<study>/")
     cmp.add_argument("study", type=_scenario_path,
                      help="study JSON file (a base scenario and its variants), or a bundled study's name")
@@ -145,6 +169,9 @@ def _parser() -> argparse.ArgumentParser:
                        help=f"timed runs per loop (default 5), or rounds for a study (default 2); at most {MOST_RUNS}")
     bench.add_argument("--loop", choices=("both", "python", "native"), default="both",
                        help="the loops to time (default both, side by side; native where it can be built)")
+    bench.add_argument("--realtime", action="store_true",
+                       help="pace the runs to the wall clock and give their lag and overruns instead (default 3 runs)")
+    bench.add_argument("--rtf", type=_positive(float), metavar="X", help="the factor of --realtime (default 1)")
     bench.add_argument("--libcosim", action="store_true",
                        help="time libcosim on the system exported as SSP too (needs libcosimpy; compare with --coupling jacobi)")
     return parser
@@ -160,7 +187,11 @@ def _bench(args, console: Console) -> None:
             console.print(line)
         return
     system = load_system(args.scenario, args.stop, args.step, args.coupling)
-    table, notes = bench(system, args.runs or 5, loops_to_time(args.loop), args.libcosim)
+    if args.realtime or args.rtf:
+        from .bench import bench_realtime
+        table, notes = bench_realtime(system, args.runs or 3, loops_to_time(args.loop), args.rtf or 1.0)
+    else:
+        table, notes = bench(system, args.runs or 5, loops_to_time(args.loop), args.libcosim)
     console.print(table)
     for line in notes:
         console.print(line)
@@ -316,9 +347,17 @@ def _command(args: argparse.Namespace, console: Console) -> int:
         elif args.command == "run":
             system = load_system(args.scenario, args.stop, args.step, args.coupling, args.record_interval, args.format)
             out = _out_folder(args.out, args.scenario)
-            _, stats = run_scenario(system, out, figures_on=not args.no_figures, quiet=args.quiet, loop=args.loop)
+            pace = Pace.of(args.rtf or 1.0, args.strict) if args.realtime or args.rtf or args.strict else None
+            _, stats = run_scenario(system, out, figures_on=not args.no_figures, quiet=args.quiet, loop=args.loop,
+                                    pace=pace)
             if stats.ended_by:
                 console.print(escape(str(stats.ended_by)), highlight=False)
+            console.print(f"results written to {escape(str(out))}")
+        elif args.command == "live":
+            from .console import live
+            system = load_system(args.scenario, args.stop, args.step)
+            out = _out_folder(args.out, args.scenario)
+            live(system, out, args.host, args.port, args.rtf, args.loop, lambda line: print(line, flush=True))
             console.print(f"results written to {escape(str(out))}")
         elif args.command == "export-ssp":
             console.print(f"SSP written to {escape(str(ssp.export(load_system(args.scenario), args.out)))}")
@@ -352,7 +391,7 @@ def _command(args: argparse.Namespace, console: Console) -> int:
     except (FolderInUse, cache.CacheError, engine.SchedulerError) as exc:
         console.print(f"[red]error:[/red] {escape(str(exc))}", highlight=False)
         return 1
-    except (SlaveError, BuildError, BenchError, StudyFailed) as exc:
+    except (SlaveError, BuildError, BenchError, StudyFailed, FellBehind) as exc:
         console.print(f"[red]error:[/red] {escape(str(exc))}", highlight=False)
         if args.command in ("run", "compare"):
             console.print("what was computed so far (time series included) is in the results folder")

@@ -1,0 +1,351 @@
+"""The live console: a person drives the master from a browser while the run is paced.
+
+``teleop-cosim live SCENARIO`` runs the scenario paced to the wall clock
+(:mod:`.loops.pacing`) and serves one page on 127.0.0.1. The page draws both arms and
+the delayed image of the other arm that each controller receives, and plots the
+errors, torques and delays as they come; dragging the master's tip pulls it with a
+virtual spring, whose force becomes the master plant's input ``F[1]``, ``F[2]``
+(:func:`spring_force`; the operator's connection to it is taken out for the live run).
+The force goes in through :class:`.live_inputs.LiveInputs`, so it is recorded in
+``inputs.csv`` and ``replay.json`` gives the live run again, to the bit.
+
+The server (starlette on uvicorn, the ``live`` extra) and its rules:
+
+* it listens on 127.0.0.1 (another address only with ``--host``, which warns);
+* the page's address carries a random token; the page and its WebSocket are refused
+  without it (HTTP 403, WebSocket close 4403), and a WebSocket whose ``Origin`` is
+  not the page's own is refused;
+* a message is at most :data:`MOST_BYTES` bytes and a page sends at most
+  :data:`MOST_RATE` a second; a malformed, oversized or excess message is counted
+  and logged, never acted on, and the run goes on;
+* the page and its script are one string in this package: no file is served, no
+  asset comes from the internet;
+* Stop on the page, Ctrl-C or SIGTERM end the run like any run (results written,
+  ``run.json`` says how it ended); closing the last page ends it as a Stop does.
+
+Frames go to the page :data:`FRAME_RATE` times a second, each the latest row the
+stepping loop handed over (in a live run it hands over every :data:`HANDOVER` s).
+"""
+from __future__ import annotations
+
+import asyncio
+import json
+import logging
+import math
+import secrets
+import threading
+import time
+from importlib import resources
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from teleopmodels.arm import jacobian, tip_position
+
+from .live_inputs import LiveInputs
+from .scenario import ScenarioError, System
+
+LOG = logging.getLogger("orchestrator")
+
+#: Frames per second sent to a page.
+FRAME_RATE = 40
+#: How often (s) the stepping loop hands its rows over in a live run.
+HANDOVER = 1 / 120
+#: The largest message a page may send (bytes), and the most it may send a second.
+MOST_BYTES = 1024
+MOST_RATE = 200
+#: The virtual spring: stiffness (N/m), damping (N s/m) and the largest force (N).
+SPRING = (150.0, 20.0, 60.0)
+
+
+def spring_force(target: Sequence[float], q: Sequence[float], dq: Sequence[float], links: Sequence[float],
+                 spring: Sequence[float] = SPRING) -> tuple[float, float]:
+    """The force (N) on the tip of an arm at joint angles ``q`` (rad), speeds ``dq``
+    (rad/s), links ``links`` (m), of a spring of stiffness ``k`` to the point
+    ``target`` (m) with damping ``b`` on the tip's speed, its length cut to
+    ``limit``: ``F = k (target - tip) - b J dq``."""
+    k, b, limit = spring
+    x, y = tip_position(links[0], links[1], q[0], q[1])
+    j11, j12, j21, j22 = jacobian(links[0], links[1], q[0], q[1])
+    vx, vy = j11 * dq[0] + j12 * dq[1], j21 * dq[0] + j22 * dq[1]
+    fx, fy = k * (target[0] - x) - b * vx, k * (target[1] - y) - b * vy
+    size = math.hypot(fx, fy)
+    if size > limit:
+        fx, fy = fx * limit / size, fy * limit / size
+    return fx, fy
+
+
+class LatestRow:
+    """An observer that keeps the latest row the loop handed over (``needs``: the
+    columns the page shows), for another thread to read."""
+
+    def __init__(self, needs: Sequence[str]) -> None:
+        self.needs = tuple(needs)
+        self._lock = threading.Lock()
+        self._row: dict[str, float] = {}
+        self._ticks = 0
+
+    def on_start(self, index: Mapping[str, int], ticks: int, values: np.ndarray) -> None:
+        self._pick = [index[name] for name in self.needs]
+        self.on_steps(np.array([ticks]), values[np.newaxis])
+
+    def on_steps(self, ticks: np.ndarray, rows: np.ndarray) -> None:
+        row = rows[-1, self._pick].tolist()
+        with self._lock:
+            self._ticks, self._row = int(ticks[-1]), dict(zip(self.needs, row))
+
+    def on_end(self, error: BaseException | None) -> None:
+        pass
+
+    def latest(self) -> tuple[int, dict[str, float]]:
+        with self._lock:
+            return self._ticks, dict(self._row)
+
+
+def live_system(system: System) -> tuple[System, str]:
+    """``system`` with the master plant's force input unconnected (the console gives
+    it), and the master plant's name; the scenario needs an analysis section naming it."""
+    import dataclasses
+
+    if not system.analysis:
+        raise ScenarioError(system.file, "$", "a live run needs an analysis section (its master plant is driven)")
+    plant = system.analysis["master"]["plant"]
+    inputs = {f"F[{j}]" for j in (1, 2)}
+    if not inputs <= set(system.instances[plant].variables):
+        raise ScenarioError(system.file, "$.analysis.master.plant", f"the master plant '{plant}' has no force inputs "
+                                                                   "F[1], F[2] for the console to drive")
+    kept = [c for c in system.connections if not (c.destination == plant and c.input in inputs)]
+    return dataclasses.replace(system, connections=kept), plant
+
+
+class Console:
+    """The page, its WebSocket and what they drive: the run's ``live`` inputs, its
+    ``latest`` row, ``stop()`` (ends the run), the pace's statistics (``realtime()``)."""
+
+    def __init__(self, system: System, plant: str, live: LiveInputs, latest: LatestRow, stop, realtime,
+                 host: str = "127.0.0.1", port: int = 0) -> None:
+        self.system, self.plant, self.live, self.latest = system, plant, live, latest
+        self._stop, self._realtime = stop, realtime
+        self.host, self.port = host, port
+        self.token = secrets.token_urlsafe(24)
+        self.refused = 0  # messages and connections not acted on
+        self.pages = 0
+        #: Set when a page presses Start: the run begins then.
+        self.started = threading.Event()
+        self._target: tuple[float, float] | None = None
+        self._server = None
+        self._thread: threading.Thread | None = None
+        inst = system.instances[plant]
+        self.links = (float(inst.value("l1")), float(inst.value("l2")))
+
+    @property
+    def url(self) -> str:
+        return f"http://{self.host}:{self.port}/?token={self.token}"
+
+    # -- the server -------------------------------------------------------------------
+    def start(self) -> None:
+        """Serve in a thread of its own; returns once the server listens (``port`` set)."""
+        import uvicorn
+
+        config = uvicorn.Config(self._app(), host=self.host, port=self.port, log_level="warning", lifespan="off",
+                                ws_max_size=MOST_BYTES, ws_ping_interval=None)
+        self._server = uvicorn.Server(config)
+        self._thread = threading.Thread(target=self._server.run, name="teleop-console", daemon=True)
+        self._thread.start()
+        deadline = time.monotonic() + 20
+        while not self._server.started and time.monotonic() < deadline:
+            time.sleep(0.02)
+        if not self._server.started:
+            raise RuntimeError("the console's server did not start")
+        self.port = self._server.servers[0].sockets[0].getsockname()[1]
+
+    def close(self) -> None:
+        if self._server is not None:
+            self._server.should_exit = True
+            self._thread.join(10)
+
+    def _app(self):
+        from starlette.applications import Starlette
+        from starlette.responses import HTMLResponse, PlainTextResponse
+        from starlette.routing import Route, WebSocketRoute
+
+        page = resources.files("orchestrator").joinpath("console.html").read_text()
+
+        async def index(request):
+            if not secrets.compare_digest(request.query_params.get("token", ""), self.token):
+                self.refused += 1
+                return PlainTextResponse("this console needs the address it printed, with its token", 403)
+            return HTMLResponse(page, headers={"Cache-Control": "no-store",
+                                               "Content-Security-Policy": "default-src 'self'; script-src "
+                                               "'unsafe-inline'; style-src 'unsafe-inline'; connect-src 'self'"})
+
+        return Starlette(routes=[Route("/", index), WebSocketRoute("/ws", self._socket)])
+
+    def _wall(self) -> dict | None:
+        """The slave's wall, ``n . x = c`` in its base frame (m), when the environment has one on."""
+        env = self.system.analysis.get("environment")
+        inst = self.system.instances.get(env) if env else None
+        if inst is None or "wall" not in inst.variables or not inst.value("wall"):
+            return None
+        return {"n": [float(inst.value("n[1]")), float(inst.value("n[2]"))], "c": float(inst.value("c"))}
+
+    def _origin_ok(self, origin: str | None) -> bool:
+        return origin in (f"http://{self.host}:{self.port}", f"http://localhost:{self.port}")
+
+    async def _socket(self, ws) -> None:
+        token = ws.query_params.get("token", "")
+        if not secrets.compare_digest(token, self.token) or not self._origin_ok(ws.headers.get("origin")):
+            self.refused += 1
+            LOG.warning("console: a connection without the token or from another origin (%s) refused",
+                        ws.headers.get("origin"))
+            await ws.close(code=4403)
+            return
+        await ws.accept()
+        self.pages += 1
+        an = self.system.analysis
+        sides = {side: {"plant": an[side]["plant"], "controller": an[side]["controller"],
+                        "seen": an[side].get("channel")} for side in ("master", "slave")}
+        await ws.send_text(json.dumps({"type": "hello", "links": self.links, "stop": self.system.experiment.stop / 1e9,
+                                       "spring": SPRING, "frame_rate": FRAME_RATE, "sides": sides,
+                                       "wall": self._wall()}))
+        sender = asyncio.create_task(self._frames(ws))
+        try:
+            await self._messages(ws)
+        finally:
+            sender.cancel()
+            self.pages -= 1
+            if self.pages == 0:
+                LOG.info("console: the last page closed: the run ends")
+                self.started.set()
+                self._stop()
+
+    async def _messages(self, ws) -> None:
+        from starlette.websockets import WebSocketDisconnect
+
+        window, count = time.monotonic(), 0
+        while True:
+            try:
+                text = await ws.receive_text()
+            except WebSocketDisconnect:
+                return
+            except Exception:  # noqa: BLE001 - a binary or oversized frame: counted, never acted on
+                self.refused += 1
+                LOG.warning("console: an unreadable message refused")
+                return
+            now = time.monotonic()
+            if now - window >= 1.0:
+                window, count = now, 0
+            count += 1
+            if count > MOST_RATE:
+                self.refused += 1
+                continue
+            self._handle(text)
+
+    def _handle(self, text: str) -> None:
+        """Act on one message from the page; anything malformed is counted and logged."""
+        try:
+            message = json.loads(text)
+            kind = message["type"]
+            if kind == "drag":
+                x, y = float(message["x"]), float(message["y"])
+                if not (math.isfinite(x) and math.isfinite(y)) or math.hypot(x, y) > 10 * sum(self.links):
+                    raise ValueError("a target out of reach")
+                self._target = (x, y)
+            elif kind == "release":
+                self._target = None
+                self.live.push(f"{self.plant}.F[1]", 0.0)
+                self.live.push(f"{self.plant}.F[2]", 0.0)
+            elif kind == "start":
+                self.started.set()
+            elif kind == "stop":
+                self.started.set()  # a stop before the start: the run begins and ends at once
+                self._stop()
+            else:
+                raise ValueError(f"unknown type {kind!r}")
+        except (ValueError, KeyError, TypeError) as exc:
+            self.refused += 1
+            LOG.warning("console: a malformed message refused (%s)", exc)
+
+    async def _frames(self, ws) -> None:
+        period = 1.0 / FRAME_RATE
+        while True:
+            ticks, row = self.latest.latest()
+            force = None
+            if self._target is not None and row:
+                p = self.plant
+                force = spring_force(self._target, (row[f"{p}.q[1]"], row[f"{p}.q[2]"]),
+                                     (row[f"{p}.dq[1]"], row[f"{p}.dq[2]"]), self.links)
+                self.live.push(f"{p}.F[1]", force[0])
+                self.live.push(f"{p}.F[2]", force[1])
+            rt = self._realtime() or {}
+            await ws.send_text(json.dumps({"type": "frame", "t": ticks / 1e9, "row": row, "force": force,
+                                           "target": self._target, "lag_p99": rt.get("lag_p99_s"),
+                                           "overruns": rt.get("overruns"), "rtf": rt.get("achieved_rtf"),
+                                           "refused": self.refused}, allow_nan=False, default=str))
+            await asyncio.sleep(period)
+
+
+def shown(system: System, plant: str) -> list[str]:
+    """The outputs a page shows: both plants' q and dq, what each channel delivers, each
+    controller's e and tau, each channel's delay and losses (where it has them)."""
+    an = system.analysis
+    names = []
+    for side in ("master", "slave"):
+        names += [f"{an[side]['plant']}.{v}[{j}]" for v in ("q", "dq") for j in (1, 2)]
+        names += [f"{an[side]['controller']}.{v}[{j}]" for v in ("e", "tau") for j in (1, 2)]
+        channel = an[side].get("channel")
+        if channel:
+            variables = system.instances[channel].variables
+            names += [f"{channel}.y[{j}]" for j in (1, 2)]
+            names += [f"{channel}.{v}" for v in ("delay", "packets_lost") if v in variables]
+    return list(dict.fromkeys(names))
+
+
+def live(system: System, out, host: str = "127.0.0.1", port: int = 0, rtf: float = 1.0, loop: str = "auto",
+         say=print):
+    """Serve the console for ``system`` (its master plant's force given by the page),
+    tell ``say`` the page's address, and when a page presses Start run the scenario
+    paced at ``rtf`` into ``out``, until its stop time, Stop on the page or the last
+    page closing (a normal end: returns the run's statistics), or a signal
+    (:class:`.algorithm.RunInterrupted` propagates). None when Stop came before Start."""
+    from .algorithm import RunInterrupted
+    from .loops.pacing import Pace
+    from .runner import run_scenario
+
+    system, plant = live_system(system)
+    inputs = LiveInputs([f"{plant}.F[1]", f"{plant}.F[2]"])
+    latest = LatestRow(shown(system, plant))
+    running: list = []  # the master algorithm, once the run has begun
+    stopped = threading.Event()
+
+    def stop() -> None:
+        stopped.set()
+        if running:
+            running[0].request_stop()
+
+    def ready(algorithm) -> None:
+        running.append(algorithm)
+        if stopped.is_set():  # a stop that came while the run was being made
+            algorithm.request_stop()
+
+    console = Console(system, plant, inputs, latest, stop, lambda: running[0].realtime() if running else None,
+                      host, port)
+    if host not in ("127.0.0.1", "localhost", "::1"):
+        LOG.warning("the console listens on %s: anyone who can reach it and has its address can drive the run", host)
+    console.start()
+    say(f"console at {console.url}")
+    try:
+        while not console.started.wait(0.2):
+            pass
+        if stopped.is_set():
+            return None
+        try:
+            _, stats = run_scenario(system, out, figures_on=False, quiet=True, observers=[latest], loop=loop,
+                                    pace=Pace.of(rtf), inputs=inputs, handover=HANDOVER, on_ready=ready)
+        except RunInterrupted as exc:
+            if exc.signal or not stopped.is_set():
+                raise
+            return None  # Stop on the page: results written, run.json says interrupted
+        return stats
+    finally:
+        console.close()

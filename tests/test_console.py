@@ -1,0 +1,162 @@
+"""The live console in a real browser (Debian's chromium driven by Playwright): the page
+loads and draws, frames come at 30 a second or more, a drag of the master's tip moves
+the master and the slave follows with the channel's delay, the recorded run replays to
+the bit, and the server refuses what it must."""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import PROJECT, SCENARIOS
+from orchestrator.console import spring_force
+from teleopmodels.arm import tip_position
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+pytestmark = pytest.mark.slow
+
+
+def test_the_spring_pulls_the_tip_to_the_target_and_is_cut_to_its_limit():
+    links, q, still = (0.87, 0.6), (0.3, 0.5), (0.0, 0.0)
+    x, y = tip_position(*links, *q)
+    fx, fy = spring_force((x + 0.1, y), q, still, links, (150.0, 20.0, 60.0))
+    assert fx == pytest.approx(15.0) and fy == pytest.approx(0.0, abs=1e-12)
+    fx, fy = spring_force((x + 10.0, y + 10.0), q, still, links, (150.0, 20.0, 60.0))
+    assert np.hypot(fx, fy) == pytest.approx(60.0) and fx == pytest.approx(fy)
+    fx, _ = spring_force((x, y), q, (1.0, 0.0), links, (150.0, 20.0, 60.0))  # moving: damped
+    assert fx == pytest.approx(-20.0 * (-links[0] * np.sin(q[0]) - links[1] * np.sin(q[0] + q[1])))
+
+
+def _live(tmp_path: Path, stop: float = 20.0) -> tuple[subprocess.Popen, str]:
+    proc = subprocess.Popen([sys.executable, "-m", "orchestrator", "live", str(SCENARIOS / "paper_1ms.json"),
+                             "--out", str(tmp_path / "live"), "--stop", str(stop)], cwd=PROJECT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    line = proc.stdout.readline()
+    assert line.startswith("console at http://127.0.0.1:"), line + proc.stderr.read()
+    return proc, line.split()[-1]
+
+
+@pytest.fixture
+def browser():
+    if CHROMIUM is None:
+        pytest.skip("no chromium here (CI installs Debian's)")
+    playwright = pytest.importorskip("playwright.sync_api")
+    with playwright.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+        yield b
+        b.close()
+
+
+def _tip_px(page) -> tuple[float, float]:
+    """The master tip's position on the page (px)."""
+    return page.evaluate("""() => {
+        const h = teleop.hello(), r = teleop.last().row, l = h.links, c = document.getElementById('arms');
+        const q1 = r['master_plant.q[1]'], q2 = r['master_plant.q[2]'];
+        const x = l[0] * Math.cos(q1) + l[1] * Math.cos(q1 + q2), y = l[0] * Math.sin(q1) + l[1] * Math.sin(q1 + q2);
+        const b = c.getBoundingClientRect();
+        return [b.left + (190 + 110 * x) * b.width / c.width, b.top + (300 - 110 * y) * b.height / c.height];
+    }""")
+
+
+def test_a_person_drags_the_master_and_the_slave_follows_with_the_delay(tmp_path, fmus, browser):
+    proc, url = _live(tmp_path)
+    try:
+        page = browser.new_page(viewport={"width": 1300, "height": 800})
+        page.goto(url)
+        page.click("#start")
+        page.wait_for_function("teleop.frames() > 5", timeout=30_000)
+        f0, t0 = page.evaluate("teleop.frames()"), time.monotonic()
+        time.sleep(2.0)
+        rate = (page.evaluate("teleop.frames()") - f0) / (time.monotonic() - t0)
+        assert rate >= 30, rate
+        x, y = _tip_px(page)
+        page.mouse.move(x, y)
+        page.mouse.down()
+        for k in range(30):  # pull the tip 0.3 m to the right, then hold it there
+            page.mouse.move(x + 33 * (k + 1) / 30, y)
+            time.sleep(0.02)
+        time.sleep(1.0)
+        if os.environ.get("TELEOP_SCREENSHOT"):  # docs/live.png is made this way
+            page.screenshot(path=os.environ["TELEOP_SCREENSHOT"])
+        time.sleep(3.0)
+        page.mouse.up()
+        time.sleep(0.5)
+        page.click("#stop")
+        proc.wait(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, proc.stderr.read()
+    out = tmp_path / "live"
+    record = json.loads((out / "run.json").read_text())
+    assert record["status"] == "interrupted" and record["realtime"]["points"] == record["steps"]
+    rows = (out / "inputs.csv").read_text().splitlines()[1:]
+    forces = [float(r.split(",")[2]) for r in rows if r.split(",")[1] == "master_plant.F[1]"]
+    assert len(forces) > 50 and max(forces) > 5.0  # the spring pulled the tip to the right
+    data = np.genfromtxt(out / "timeseries.csv", delimiter=",", names=True)
+    t, qm, qs = data["time"], data["master_plantq1"], data["slave_plantq1"]
+    first = int(rows[0].split(",")[0]) / 1e9
+    window = (t >= first) & (t <= first + 4.0)
+    assert np.ptp(qm[window]) > 0.05  # the master moved under the drag
+    # the slave follows with the master-to-slave delay: the lag that best matches them
+    delay = float(np.mean(data["channel_msdelay"][window]))
+    dt = t[1] - t[0]
+    a, b = qm[window] - qm[window].mean(), qs[window] - qs[window].mean()
+    lags = np.arange(0, int(1.0 / dt))
+    score = [np.dot(a[: len(a) - k], b[k:]) / (len(a) - k) for k in lags]
+    found = lags[int(np.argmax(score))] * dt
+    assert abs(found - delay) <= 0.1 * delay, (found, delay)
+    # and the recorded run replays to the bit
+    replayed = subprocess.run([sys.executable, "-m", "orchestrator", "run", str(out / "replay.json"), "--out",
+                               str(tmp_path / "replayed"), "--quiet", "--no-figures"], cwd=PROJECT,
+                              capture_output=True, text=True, timeout=300)
+    assert replayed.returncode == 0, replayed.stderr
+    assert (out / "timeseries.csv").read_bytes() == (tmp_path / "replayed" / "timeseries.csv").read_bytes()
+
+
+def test_the_server_refuses_a_wrong_token_or_origin_and_survives_malformed_messages(tmp_path, fmus):
+    import urllib.error
+    import urllib.request
+
+    from websockets.sync.client import connect
+
+    proc, url = _live(tmp_path, stop=5.0)
+    base, token = url.split("/?token=")
+    ws_url = base.replace("http://", "ws://") + "/ws?token="
+    try:
+        with pytest.raises(urllib.error.HTTPError) as err:
+            urllib.request.urlopen(base + "/?token=wrong", timeout=10)
+        assert err.value.code == 403
+        assert urllib.request.urlopen(url, timeout=10).status == 200
+        with pytest.raises(urllib.error.HTTPError):
+            urllib.request.urlopen(base + "/console.html?token=" + token, timeout=10)  # no file is served
+        for address, origin in ((ws_url + "wrong", base), (ws_url + token, "http://evil.example")):
+            with pytest.raises(Exception) as refused:
+                with connect(address, origin=origin, open_timeout=10) as ws:
+                    ws.recv(timeout=10)
+            assert "403" in str(refused.value) or "4403" in str(refused.value), refused.value
+        with connect(ws_url + token, origin=base, open_timeout=10) as ws:
+            assert json.loads(ws.recv(timeout=10))["type"] == "hello"
+            ws.send(json.dumps({"type": "start"}))
+            for bad in ("not json", json.dumps({"type": "drag", "x": "NaN", "y": 0}), json.dumps({"type": "jump"}),
+                        json.dumps({"x": 1})):
+                ws.send(bad)
+            deadline = time.monotonic() + 20
+            refused, t = 0, 0.0
+            while time.monotonic() < deadline and (refused < 4 or t < 0.5):
+                message = json.loads(ws.recv(timeout=10))
+                refused, t = message.get("refused", 0) - 3, message["t"]  # less the three refused above
+            assert refused == 4 and t >= 0.5  # each counted, none acted on, and the run goes on
+        proc.wait(timeout=60)  # the last page closed: the run ends
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, proc.stderr.read()
+    assert json.loads((tmp_path / "live" / "run.json").read_text())["status"] in ("interrupted", "complete")
