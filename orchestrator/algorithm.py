@@ -159,6 +159,8 @@ class MasterAlgorithm:
         signal's number goes into the :class:`RunInterrupted` raised)."""
         self._stepping.halt.value = 1
         self._signal = signal
+        if self.inputs is not None and hasattr(self.inputs, "release"):
+            self.inputs.release()  # a run held by its inputs (paused) steps on to its end
 
     def _stage_plan(self, execution: Execution, fmu_time: dict[str, float] | None = None):
         """Per stage: the input fills, the casts into the typed input buffers, the raw
@@ -199,8 +201,13 @@ class MasterAlgorithm:
                 return
 
     def _take_inputs(self, execution: Execution) -> None:
-        """Set the inputs due at the point reached, and when the loop pauses next."""
+        """Set the inputs due at the point reached, and when the loop pauses next. A
+        source may hold the run (a person pressed Pause): the wall time it held it is
+        not the paced run's lag (:func:`.loops.pacing.held`)."""
+        t0 = time.monotonic()
         changes = self.inputs.take(self.ticks)
+        if self._stepping.pace is not None:
+            loops.pacing.held(self._stepping.pace, time.monotonic() - t0)
         for name, value in changes:
             execution.set(name, value)
         if changes and self._applied is not None:

@@ -120,12 +120,13 @@ def live_system(system: System) -> tuple[System, str]:
 
 class Console:
     """The page, its WebSocket and what they drive: the run's ``live`` inputs, its
-    ``latest`` row, ``stop()`` (ends the run), the pace's statistics (``realtime()``)."""
+    ``latest`` row, ``stop()`` (ends the run), the pace's statistics (``realtime()``),
+    ``reset()`` (the run again from its start)."""
 
     def __init__(self, system: System, plant: str, live: LiveInputs, latest: LatestRow, stop, realtime,
-                 host: str = "127.0.0.1", port: int = 0) -> None:
+                 host: str = "127.0.0.1", port: int = 0, reset=None) -> None:
         self.system, self.plant, self.live, self.latest = system, plant, live, latest
-        self._stop, self._realtime = stop, realtime
+        self._stop, self._realtime, self._reset = stop, realtime, reset
         self.host, self.port = host, port
         self.token = secrets.token_urlsafe(24)
         self.refused = 0  # messages and connections not acted on
@@ -257,6 +258,13 @@ class Console:
                 self.live.push(f"{self.plant}.F[2]", 0.0)
             elif kind == "start":
                 self.started.set()
+            elif kind == "reset" and self._reset is not None:
+                self._target = None
+                self._reset()
+            elif kind == "pause":
+                self.live.hold()
+            elif kind == "resume":
+                self.live.release()
             elif kind == "stop":
                 self.started.set()  # a stop before the start: the run begins and ends at once
                 self._stop()
@@ -279,6 +287,7 @@ class Console:
                 self.live.push(f"{p}.F[2]", force[1])
             rt = self._realtime() or {}
             await ws.send_text(json.dumps({"type": "frame", "t": ticks / 1e9, "row": row, "force": force,
+                                           "paused": self.live.holding,
                                            "target": self._target, "lag_p99": rt.get("lag_p99_s"),
                                            "overruns": rt.get("overruns"), "rtf": rt.get("achieved_rtf"),
                                            "refused": self.refused}, allow_nan=False, default=str))
@@ -307,7 +316,8 @@ def live(system: System, out, host: str = "127.0.0.1", port: int = 0, rtf: float
     tell ``say`` the page's address, and when a page presses Start run the scenario
     paced at ``rtf`` into ``out``, until its stop time, Stop on the page or the last
     page closing (a normal end: returns the run's statistics), or a signal
-    (:class:`.algorithm.RunInterrupted` propagates). None when Stop came before Start."""
+    (:class:`.algorithm.RunInterrupted` propagates); Reset ends the run and begins it
+    again from its start, into the same folder. None when the run was stopped."""
     from .algorithm import RunInterrupted
     from .loops.pacing import Pace
     from .runner import run_scenario
@@ -315,21 +325,28 @@ def live(system: System, out, host: str = "127.0.0.1", port: int = 0, rtf: float
     system, plant = live_system(system)
     inputs = LiveInputs([f"{plant}.F[1]", f"{plant}.F[2]"])
     latest = LatestRow(shown(system, plant))
-    running: list = []  # the master algorithm, once the run has begun
-    stopped = threading.Event()
+    running: list = []  # the master algorithm of the run going on
+    stopped, resetting = threading.Event(), threading.Event()
 
     def stop() -> None:
         stopped.set()
         if running:
             running[0].request_stop()
+        inputs.release()  # a held run must step on to end
+
+    def reset() -> None:
+        resetting.set()
+        if running:
+            running[0].request_stop()
+        inputs.release()
 
     def ready(algorithm) -> None:
-        running.append(algorithm)
-        if stopped.is_set():  # a stop that came while the run was being made
+        running[:] = [algorithm]
+        if stopped.is_set() or resetting.is_set():  # asked while the run was being made
             algorithm.request_stop()
 
     console = Console(system, plant, inputs, latest, stop, lambda: running[0].realtime() if running else None,
-                      host, port)
+                      host, port, reset)
     if host not in ("127.0.0.1", "localhost", "::1"):
         LOG.warning("the console listens on %s: anyone who can reach it and has its address can drive the run", host)
     console.start()
@@ -337,15 +354,18 @@ def live(system: System, out, host: str = "127.0.0.1", port: int = 0, rtf: float
     try:
         while not console.started.wait(0.2):
             pass
-        if stopped.is_set():
-            return None
-        try:
-            _, stats = run_scenario(system, out, figures_on=False, quiet=True, observers=[latest], loop=loop,
-                                    pace=Pace.of(rtf), inputs=inputs, handover=HANDOVER, on_ready=ready)
-        except RunInterrupted as exc:
-            if exc.signal or not stopped.is_set():
-                raise
-            return None  # Stop on the page: results written, run.json says interrupted
-        return stats
+        while not stopped.is_set():
+            resetting.clear()
+            inputs.take(0)  # what the last run left unapplied is not this one's
+            try:
+                _, stats = run_scenario(system, out, figures_on=False, quiet=True, observers=[latest], loop=loop,
+                                        pace=Pace.of(rtf), inputs=inputs, handover=HANDOVER, on_ready=ready)
+            except RunInterrupted as exc:
+                if exc.signal or not (stopped.is_set() or resetting.is_set()):
+                    raise
+                continue  # Reset: again from the start, into the same folder; Stop: results written
+            if not resetting.is_set():
+                return stats
+        return None
     finally:
         console.close()

@@ -16,7 +16,7 @@ Sources:
 * :class:`RecordedInputs`: the ``inputs.csv`` a run wrote, replayed tick for tick;
 * :class:`LiveInputs`: values pushed from another thread (a person at a console),
   due at once: the loop pauses after the step in progress and takes them at the point
-  it reached.
+  it reached; it can also hold the run there (Pause) until released.
 
 ``inputs.csv`` has a header ``tick,variable,value`` and one line per change applied:
 the tick (ns) of the point it took effect at, the variable, and the value in Python's
@@ -106,9 +106,27 @@ class LiveInputs:
 
     def __init__(self, names: Iterable[str]) -> None:
         self._names = set(names)
-        self._lock = threading.Lock()
+        self._lock = threading.Condition()
         self._changes: list[tuple[str, float]] = []
+        self._hold = False
         self.wake = None
+
+    def hold(self) -> None:
+        """Pause the run at the next point until :meth:`release` (its pace waits too)."""
+        with self._lock:
+            self._hold = True
+        if self.wake is not None:
+            self.wake.value = 0
+
+    def release(self) -> None:
+        """Let a held run go on."""
+        with self._lock:
+            self._hold = False
+            self._lock.notify_all()
+
+    @property
+    def holding(self) -> bool:
+        return self._hold
 
     def names(self) -> set[str]:
         return set(self._names)
@@ -127,10 +145,13 @@ class LiveInputs:
 
     def due(self) -> int:
         with self._lock:
-            return 0 if self._changes else NEVER
+            return 0 if self._changes or self._hold else NEVER
 
     def take(self, ticks: int) -> list[tuple[str, float]]:
+        """The changes pushed so far, once the run is not held (waiting while it is)."""
         with self._lock:
+            while self._hold:
+                self._lock.wait()
             out, self._changes = self._changes, []
         return out
 

@@ -122,3 +122,26 @@ def test_a_study_replays_a_recorded_run_over_other_networks(tmp_path, fmus):
     assert (tmp_path / "out" / "same" / "timeseries.csv").read_bytes() == (tmp_path / "live" / "timeseries.csv").read_bytes()
     assert (tmp_path / "out" / "longer" / "timeseries.csv").read_bytes() != \
         (tmp_path / "live" / "timeseries.csv").read_bytes()
+
+
+def test_a_held_run_waits_and_its_pace_does_not_count_the_hold_as_lag(tmp_path, fmus):
+    file, _ = _unpushed(tmp_path)
+    live = LiveInputs(["master_plant.F[1]"])
+
+    def person() -> None:
+        time.sleep(0.1)
+        live.hold()  # Pause
+        time.sleep(0.6)
+        live.push("master_plant.F[1]", 5.0)  # pushed while paused: applied at the same point
+        live.release()  # Resume
+    pushing = threading.Thread(target=person)
+    pushing.start()
+    start = time.monotonic()
+    _, stats = run_scenario(load_system(file), tmp_path / "held", figures_on=False, quiet=True, pace=Pace.of(1.0),
+                            inputs=live)
+    pushing.join()
+    assert time.monotonic() - start >= 0.3 + 0.6  # 0.3 s paced, and the pause
+    assert stats.realtime["lag_max_s"] < 0.3  # the pause is no lag
+    assert (tmp_path / "held" / "inputs.csv").read_text().count("\n") == 2
+    run_scenario(load_system(tmp_path / "held" / "replay.json"), tmp_path / "replayed", figures_on=False, quiet=True)
+    assert (tmp_path / "held" / "timeseries.csv").read_bytes() == (tmp_path / "replayed" / "timeseries.csv").read_bytes()

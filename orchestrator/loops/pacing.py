@@ -14,6 +14,8 @@ took the point (the sleep's own overshoot included). A step whose computation en
 past its wall time is *late*; consecutive late steps are one *overrun*, whose length is
 the wall time from the first late point's due time to the last one's taking. With a
 ``strict`` bound (s), the run ends as failed at the first point whose lag exceeds it.
+A run held between two points (a person pressed Pause: :func:`held`) resumes with every
+later point due that much later.
 
 :class:`Pace` holds the settings and the statistics; the Python loop updates it through
 :func:`wait`, the C loop (``native.c``, ``pace_point``) through the same structure, by
@@ -98,6 +100,13 @@ def wait(pace: Pace, start: int, tick: int, clock=time.monotonic) -> bool:
         pace.behind_tick, pace.behind_by = tick, lag
         return False
     return True
+
+
+def held(pace: Pace, seconds: float) -> None:
+    """The run was held ``seconds`` of wall time between two points (paused): every
+    later point is due that much later."""
+    if pace.started:
+        pace.wall0 += seconds
 
 
 def behind(pace: Pace) -> FellBehind:
