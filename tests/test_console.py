@@ -1,7 +1,8 @@
 """The live console in a real browser (Debian's chromium driven by Playwright): the page
 loads and draws, frames come at 30 a second or more, a drag of the master's tip moves
-the master and the slave follows with the channel's delay, the recorded run replays to
-the bit, and the server refuses what it must."""
+the master and the slave follows with the channel's delay, Pause holds the run and
+Resume lets it go on, the recorded run replays to the bit, and the server refuses what
+it must."""
 from __future__ import annotations
 
 import json
@@ -71,7 +72,7 @@ def test_a_person_drags_the_master_and_the_slave_follows_with_the_delay(tmp_path
         page = browser.new_page(viewport={"width": 1300, "height": 800})
         page.goto(url)
         page.click("#start")
-        page.wait_for_function("teleop.frames() > 5", timeout=30_000)
+        page.wait_for_function("() => teleop.frames() > 5", timeout=30_000)
         f0, t0 = page.evaluate("teleop.frames()"), time.monotonic()
         time.sleep(2.0)
         rate = (page.evaluate("teleop.frames()") - f0) / (time.monotonic() - t0)
@@ -88,6 +89,13 @@ def test_a_person_drags_the_master_and_the_slave_follows_with_the_delay(tmp_path
         time.sleep(3.0)
         page.mouse.up()
         time.sleep(0.5)
+        page.click("#pause")  # held: simulated time stands still, the page keeps its frames
+        page.wait_for_function("() => teleop.last().paused === true", timeout=10_000)
+        held = page.evaluate("teleop.last().t")
+        time.sleep(1.0)
+        assert page.evaluate("teleop.last().t") == held and page.inner_text("#pause") == "Resume"
+        page.click("#pause")
+        page.wait_for_function(f"() => teleop.last().t > {held} + 0.2", timeout=10_000)
         page.click("#stop")
         proc.wait(timeout=60)
     finally:
@@ -121,7 +129,7 @@ def test_a_person_drags_the_master_and_the_slave_follows_with_the_delay(tmp_path
     assert (out / "timeseries.csv").read_bytes() == (tmp_path / "replayed" / "timeseries.csv").read_bytes()
 
 
-def test_the_server_refuses_a_wrong_token_or_origin_and_survives_malformed_messages(tmp_path, fmus):
+def test_the_server_refuses_a_wrong_token_or_origin_and_survives_malformed_messages_and_resets(tmp_path, fmus):
     import urllib.error
     import urllib.request
 
@@ -154,6 +162,11 @@ def test_the_server_refuses_a_wrong_token_or_origin_and_survives_malformed_messa
                 message = json.loads(ws.recv(timeout=10))
                 refused, t = message.get("refused", 0) - 3, message["t"]  # less the three refused above
             assert refused == 4 and t >= 0.5  # each counted, none acted on, and the run goes on
+            ws.send(json.dumps({"type": "reset"}))  # the run again from its start
+            deadline, again = time.monotonic() + 20, t
+            while time.monotonic() < deadline and again >= t - 0.3:
+                again = json.loads(ws.recv(timeout=10))["t"]
+            assert again < t - 0.3
         proc.wait(timeout=60)  # the last page closed: the run ends
     finally:
         if proc.poll() is None:
