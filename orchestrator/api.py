@@ -26,7 +26,7 @@ from . import build, provenance
 from .analysis.metrics import MetricsObserver
 from .bundled import resolve
 from .live_inputs import InputSource, RecordedInputs, ScriptedInputs
-from .loops.pacing import Pace
+from .loops import pacing
 from .runner import _missing_as_null, columns, load_system, run_scenario, simulate, table_recorder
 from .scenario import System, from_document, read_json, with_overrides
 
@@ -102,9 +102,7 @@ def run(scenario: str | Path | Mapping, *, stop: float | None = None, step: floa
     otherwise). Bad input raises :class:`~orchestrator.scenario.ScenarioError` naming
     the file and the JSON path; a failed FMU call raises after the results so far are
     written."""
-    if strict is not None and realtime is None:
-        raise ValueError("strict bounds the lag of a paced run: give realtime too")
-    pace = Pace.of(realtime, strict) if realtime is not None else None
+    pace = pacing.asked(realtime, strict)
     if inputs is not None and not hasattr(inputs, "take"):
         inputs = ScriptedInputs(inputs)
     system = _system(scenario, stop, step, parameters, record)

@@ -32,7 +32,7 @@ from . import enumerations, loops
 from .algorithm import MasterAlgorithm
 from .analysis.metrics import MetricsObserver
 from .execution import Execution, settable
-from .loops.pacing import Pace
+from .loops import pacing
 from .runner import _missing_as_null, columns, table_recorder
 from .scenario import ticks as to_ticks
 
@@ -60,9 +60,7 @@ class Simulation:
                  loop: str = "auto", realtime: float | None = None, strict: float | None = None) -> None:
         from .api import _system
 
-        if strict is not None and realtime is None:
-            raise ValueError("strict bounds the lag of a paced run: give realtime too")
-        pace = Pace.of(realtime, strict) if realtime is not None else None
+        pace = pacing.asked(realtime, strict)
         self.system = _system(scenario, stop, step, parameters, record)
         recorder, self._table = table_recorder(self.system, self.system.recording.columns)
         self._metrics = MetricsObserver(self.system) if self.system.analysis else None

@@ -65,6 +65,14 @@ class Pace(ctypes.Structure):
         return cls(rtf=rtf, strict=strict or 0.0)
 
 
+def asked(realtime: float | None, strict: float | None) -> Pace | None:
+    """The pacing the Python API's ``realtime`` (factor; None: unpaced) and ``strict``
+    (lag bound, s) ask for; a bound without a factor is a :class:`ValueError`."""
+    if strict is not None and realtime is None:
+        raise ValueError("strict bounds the lag of a paced run: give realtime too")
+    return Pace.of(realtime, strict) if realtime is not None else None
+
+
 def _bin(lag: float) -> int:
     if lag <= FLOOR:
         return 0
