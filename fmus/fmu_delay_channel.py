@@ -1,7 +1,8 @@
 """FMU ``DelayChannel``: a network between the two sides, continuous or by packets."""
+from dataclasses import replace
 from math import inf
 
-from teleopmodels.delay import DelayModel, SampleHistory
+from teleopmodels.delay import DelayModel, Retune, SampleHistory
 from teleopmodels.fmi import FmuFace
 from teleopmodels.kinds import ChannelMode, DelayKind, JitterKind, LossKind, checked
 from teleopmodels.network import DelayEstimator, Jitter, Loss, PacketLink, bundled_traces, load_trace
@@ -26,6 +27,12 @@ class DelayChannel(FmuFace):
     channel announces its next send or delivery as ``next_event_time``.
 
     No direct feedthrough in either mode.
+
+    Tunable between steps (a live console's sliders): ``d0``, taken from the next step
+    on; in continuous mode it moves to its new value at a bounded rate
+    (:class:`teleopmodels.delay.Retune`), in packet mode the packets sent from then on
+    get it; and, in packet mode, ``jitter_mean``, ``jitter_scale`` and ``loss_rate``,
+    for the packets sent from then on.
     """
 
     author = "teleop-cosim"
@@ -36,7 +43,7 @@ class DelayChannel(FmuFace):
         m = _DEFAULT
         self.option("mode", ChannelMode.CONTINUOUS)
         self.option("delay_kind", DelayKind.SUM_OF_SINES)
-        self.parameter("d0", m.d0, "s", "constant part of the delay")
+        self.parameter("d0", m.d0, "s", "constant part of the delay", tunable=True)
         for i in (1, 2, 3):
             self.parameter(f"a[{i}]", m.a[i - 1], "s", f"amplitude of sine {i}")
         for i in (1, 2, 3):
@@ -46,11 +53,11 @@ class DelayChannel(FmuFace):
         self.parameter("send_period", 0.001, "s", "packet mode: time between two packets")
         self.parameter("seed", 1, None, "packet mode: seed of the jitter and loss random stream")
         self.option("jitter_kind", JitterKind.NONE, "packet mode: the random extra delay of a packet")
-        self.parameter("jitter_mean", 0.0, "s", "mean of the normal jitter")
-        self.parameter("jitter_scale", 0.0, "s", "uniform width, normal std, gamma or Pareto scale")
+        self.parameter("jitter_mean", 0.0, "s", "mean of the normal jitter", tunable=True)
+        self.parameter("jitter_scale", 0.0, "s", "uniform width, normal std, gamma or Pareto scale", tunable=True)
         self.parameter("jitter_shape", 1.0, None, "gamma or Pareto shape")
         self.option("loss_kind", LossKind.NONE, "packet mode: packet loss")
-        self.parameter("loss_rate", 0.0, None, "Bernoulli loss probability")
+        self.parameter("loss_rate", 0.0, None, "Bernoulli loss probability", tunable=True)
         self.parameter("ge_p", 0.0, None, "Gilbert-Elliott: probability good -> bad, per packet")
         self.parameter("ge_r", 1.0, None, "Gilbert-Elliott: probability bad -> good, per packet")
         self.parameter("ge_loss_good", 0.0, None, "Gilbert-Elliott: loss probability in the good state")
@@ -70,6 +77,8 @@ class DelayChannel(FmuFace):
             self.output(f"packets_{name}", None, f"packets {what} so far (packet mode)", discrete=True)
         self.next_event_time = inf
         self._model = m
+        self._tuned = self._tunables()
+        self._retune: Retune | None = None
         self._history = SampleHistory()
         self._link = None
         self._read_u = self.vector_reader("u", WIDTH)
@@ -81,6 +90,7 @@ class DelayChannel(FmuFace):
         profile = DelayKind.CONSTANT if kind == DelayKind.TRACE else kind  # a trace needs no profile
         self._model = DelayModel(profile, self.d0, tuple(self.vector("a", 3)), tuple(self.vector("w", 3)))
         self._check_profile(profile)
+        self._tuned, self._retune = self._tunables(), None
         if mode == ChannelMode.PACKET:
             self._start_packets(kind)
             return
@@ -94,12 +104,40 @@ class DelayChannel(FmuFace):
 
     def _check_profile(self, profile: DelayKind) -> None:
         m = self._model
-        self.require("d0", 0.0 <= self.d0 < 1e6, "a delay in s, 0 or more")
+        self._check_d0()
         if profile == DelayKind.SUM_OF_SINES:
-            self.require("d0", self.d0 - sum(abs(a) for a in m.a) >= 0.0,
-                         "at least sum |a[i]|, so that the delay is never negative")
             self.require("a[1]", sum(abs(a * w) for a, w in zip(m.a, m.w)) < 1.0,
                          "such that sum |a[i] w[i]| < 1 (|d'| < 1: the signal is never received backwards)")
+
+    def _check_d0(self) -> None:
+        self.require("d0", 0.0 <= self.d0 < 1e6, "a delay in s, 0 or more")
+        if self._model.kind == DelayKind.SUM_OF_SINES:
+            self.require("d0", self.d0 - self._model.amplitude() >= 0.0,
+                         "at least sum |a[i]|, so that the delay is never negative")
+
+    # tuning between steps
+
+    def _tunables(self) -> tuple[float, float, float, float]:
+        return self.d0, self.jitter_mean, self.jitter_scale, self.loss_rate
+
+    def _retuned(self, t: float) -> None:
+        """Take the tunable parameters set since the last step, from time t (s) on."""
+        d0 = self.d0
+        if d0 != self._tuned[0]:
+            self._check_d0()
+            if self._link is not None:
+                self._link.profile = replace(self._link.profile, d0=d0)
+            else:  # continuous: move there from where d0 is now, and keep what it will need
+                now = self._retune.at(t)[0] if self._retune is not None else self._model.d0
+                self._retune = Retune.move(now, d0, t, self._model.retune_rate()) if now != d0 else None
+                self._model = replace(self._model, d0=now)
+                self._horizon = max(self._horizon, d0 + self._model.amplitude())
+        if self._link is not None:
+            self._check_packet_parameters()
+            link = self._link
+            link.jitter = replace(link.jitter, mean=self.jitter_mean, scale=self.jitter_scale)
+            link.loss.rate = self.loss_rate
+        self._tuned = self._tunables()
 
     # continuous mode
 
@@ -111,21 +149,34 @@ class DelayChannel(FmuFace):
             self._trim_at = max(4096, 2 * len(history.times))
 
     def _publish(self, t: float) -> None:
-        d, dd, ddd = self._model.derivatives(t)
+        retune = self._retune
+        if retune is None:
+            d, dd, ddd = self._model.derivatives(t)
+        elif t >= retune.end:  # the move is over: d0 is its target from now on
+            self._model, self._retune = replace(self._model, d0=retune.target), None
+            d, dd, ddd = self._model.derivatives(t)
+        else:
+            d0, rate = retune.at(t)
+            d, dd, ddd = self._model.derivatives(t, d0)
+            dd += rate
         y = self._history.at(t - d)
         self._write_y(self.vector("y0", WIDTH) if y is None else y)
         self.delay, self.delay_rate, self.delay_accel = d, dd, ddd
 
     # packet mode
 
+    def _check_packet_parameters(self) -> None:
+        self.require("jitter_scale", self.jitter_scale >= 0.0, "0 or more")
+        self.require("loss_rate", 0.0 <= self.loss_rate <= 1.0, "a probability, in [0, 1]")
+
     def _start_packets(self, kind: int) -> None:
         jitter_kind = checked(JitterKind, self.jitter_kind, "jitter_kind")
         loss_kind = checked(LossKind, self.loss_kind, "loss_kind")
         self.require("send_period", self.send_period >= 1e-6, "at least 1e-6 s")
-        self.require("jitter_scale", self.jitter_scale >= 0.0, "0 or more")
+        self._check_packet_parameters()
         self.require("jitter_shape", self.jitter_shape > 0.0, "positive")
         self.require("rate_filter", self.rate_filter > 0.0, "positive")
-        for name in ("loss_rate", "ge_p", "ge_r", "ge_loss_good", "ge_loss_bad"):
+        for name in ("ge_p", "ge_r", "ge_loss_good", "ge_loss_bad"):
             self.require(name, 0.0 <= getattr(self, name) <= 1.0, "a probability, in [0, 1]")
         trace = load_trace(self.trace, bundled_traces(self.resources)) if kind == DelayKind.TRACE else None
         self._link = PacketLink(self._model, Jitter(jitter_kind, self.jitter_mean, self.jitter_scale,
@@ -163,6 +214,8 @@ class DelayChannel(FmuFace):
         self._publish_packets(end_ns)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        if self._tunables() != self._tuned:
+            self._retuned(current_time)
         if self._link is not None:
             self._step_packets(current_time, step_size)
             return True

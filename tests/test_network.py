@@ -30,8 +30,10 @@ class Host:
         self.grid, self.ticks = grid_ns, 0
         self.events: list[int] = []
 
-    def run(self, stop_ns, u=lambda t: 0.0):
-        c = self.c
+    def run(self, stop_ns, u=lambda t: 0.0, tune=None):
+        """Rows of the outputs at every point; ``tune[tick]``: parameters set before
+        the step from that tick (a point of the grid)."""
+        c, tune = self.c, tune or {}
         c.set_many({"u[1]": u(0.0)})
         c.start()
         rows = []
@@ -40,7 +42,7 @@ class Host:
             event = round(ne * NS) if ne != float("inf") else stop_ns
             self.events.append(event)
             nxt = min((self.ticks // self.grid + 1) * self.grid, event, stop_ns)
-            c.set_many({"u[1]": u(self.ticks / NS)})
+            c.set_many({"u[1]": u(self.ticks / NS), **tune.get(self.ticks, {})})
             c.step_to(nxt / NS)
             self.ticks = nxt
             rows.append((nxt, *c.get("y[1]", "delay", "delay_rate", "packets_sent", "packets_delivered",
@@ -71,6 +73,25 @@ def test_a_packet_that_arrives_after_a_newer_one_is_dropped(fmus, tmp_path):
     assert y[50 * MS] == 1.0  # packet 0 arrives at 50 ms: older than the one held, dropped
     stale = {r[0]: r[7] for r in rows}
     assert stale[50 * MS] == 1.0 and stale[max(t for t in stale if t < 50 * MS)] == 0.0
+
+
+def test_retuned_delay_and_loss_take_effect_for_the_packets_sent_from_then_on(fmus):
+    params = {**PACKET, "delay_kind": 0, "d0": 0.1, "loss_kind": int(LossKind.BERNOULLI), "loss_rate": 0.0}
+    tune = {100 * MS: {"d0": 0.3}, 500 * MS: {"d0": 0.05}, 800 * MS: {"loss_rate": 1.0}}
+    rows = Host(fmus, params).run(1000 * MS, u=lambda t: 1000.0 * t, tune=tune)
+    y, delay = {r[0]: r[1] for r in rows}, {r[0]: r[2] for r in rows}
+    # 0.1 s up to the packet sent at 99 ms; the one sent at 100 ms arrives at 400 ms:
+    # the receiver holds packet 99 meanwhile, its age growing to 0.3 s
+    assert y[199 * MS] == 99.0 and y[399 * MS] == 99.0 and y[400 * MS] == 100.0
+    assert delay[399 * MS] == pytest.approx(0.3, abs=1e-12)
+    # back to 0.05 s at 500 ms: packet 500 arrives at 550 ms with packet 250; the
+    # packets sent 251..499 ms, still in flight, arrive after it and are dropped
+    assert y[550 * MS] == 500.0 and y[551 * MS] == 501.0
+    last = rows[-1]
+    assert last[7] == 249  # packets_stale
+    assert all(b[1] >= a[1] for a, b in zip(rows, rows[1:]))  # never an older packet after a newer one
+    # everything sent from 800 ms on is lost
+    assert last[6] == 200 and y[1000 * MS] == 799.0
 
 
 def _binomial_bound(n, p, sigmas=4.0):

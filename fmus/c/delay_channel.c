@@ -10,6 +10,9 @@
  * t - d(t) reaches the first sample the output is y0. `delay`, `delay_rate` and
  * `delay_accel` are d, d' and d''. Packet mode (mode packet) and traces are refused at
  * initialization: they are the pythonfmu DelayChannel's. No direct feedthrough.
+ *
+ * d0 is tunable: set between steps, it moves from the next step on to its new value at
+ * (1 - sum |a_i w_i|) / 2 s/s (teleopmodels.delay.Retune), never jumping.
  */
 #include <math.h>
 
@@ -46,11 +49,19 @@ typedef struct {
     size_t n, cap, trim_at;
 } History;
 
+/* A move of d0 (Retune): from origin at start to target at rate (s/s), over at end. */
+typedef struct {
+    double start, origin, target, rate, end;
+    int on;
+} Move;
+
 typedef struct {
     double r[N_VR];      /* every Real by value reference */
     int i[N_VR];         /* every Integer by value reference */
     char trace[512];
     double start_time, horizon;
+    double d0, tuned;    /* the constant part in use when no move is on; the d0 last taken */
+    Move move;
     int initializing, kind;
     History h;
 } State;
@@ -117,11 +128,11 @@ static int sample(State *s, double t)
     return 1;
 }
 
-/* DelayModel.derivatives: (d, d', d'') at t. */
-static void derivatives(const State *s, double t, double out[3])
+/* DelayModel.derivatives: (d, d', d'') at t, with constant part d0. */
+static void derivatives(const State *s, double t, double d0, double out[3])
 {
     const double *r = s->r;
-    double d = r[VR_D0], dd = 0.0, ddd = 0.0;
+    double d = d0, dd = 0.0, ddd = 0.0;
     if (s->kind == 1) {
         for (int k = 0; k < 3; k++) {
             double ai = r[VR_A1 + k], wi = r[VR_W1 + k];
@@ -138,7 +149,13 @@ static void derivatives(const State *s, double t, double out[3])
 static void publish(State *s, double t)
 {
     double d[3];
-    derivatives(s, t, d);
+    Move *m = &s->move;
+    if (m->on && t >= m->end) { s->d0 = m->target; m->on = 0; }
+    if (!m->on) derivatives(s, t, s->d0, d);
+    else {
+        derivatives(s, t, m->origin + m->rate * (t - m->start), d);
+        d[1] += m->rate;
+    }
     const History *h = &s->h;
     double q = t - d[0], *y = &s->r[VR_Y1];
     size_t i = after(h, q);
@@ -182,10 +199,50 @@ static int initialize(Channel *c)
         return refuse(&c->host, "a[1]", "such that sum |a[i] w[i]| < 1 (|d'| < 1: the signal is never received "
                                         "backwards)", r[VR_A1]);
     s->horizon = s->kind == 1 ? r[VR_D0] + amplitude : r[VR_D0];
+    s->d0 = s->tuned = r[VR_D0];
+    s->move.on = 0;
     s->h.n = 0;
     s->h.trim_at = FIRST_TRIM;
     if (!sample(s, s->start_time)) return 0;
     publish(s, s->start_time);
+    return 1;
+}
+
+/* DelayModel.amplitude and retune_rate. */
+static double amplitude(const State *s)
+{
+    double sum = 0.0;
+    if (s->kind == 1) for (int k = 0; k < 3; k++) sum += fabs(s->r[VR_A1 + k]);
+    return sum;
+}
+
+static double retune_rate(const State *s)
+{
+    double slope = 0.0;
+    if (s->kind == 1) for (int k = 0; k < 3; k++) slope += fabs(s->r[VR_A1 + k] * s->r[VR_W1 + k]);
+    return (1.0 - slope) / 2.0;
+}
+
+/* The Python channel's _retuned at t: check the new d0, move there from where d0 is now. */
+static int retune(Channel *c, double t)
+{
+    State *s = &c->s;
+    double d0 = s->r[VR_D0];
+    Move *m = &s->move;
+    if (!(0.0 <= d0 && d0 < 1e6)) return refuse(&c->host, "d0", "a delay in s, 0 or more", d0);
+    if (s->kind == 1 && !(d0 - amplitude(s) >= 0.0))
+        return refuse(&c->host, "d0", "at least sum |a[i]|, so that the delay is never negative", d0);
+    double now = !m->on ? s->d0 : t >= m->end ? m->target : m->origin + m->rate * (t - m->start);
+    s->d0 = now;
+    m->on = now != d0;
+    if (m->on) {
+        m->start = t; m->origin = now; m->target = d0;
+        m->rate = copysign(retune_rate(s), d0 - now);
+        m->end = t + (d0 - now) / m->rate;
+    }
+    double bound = d0 + amplitude(s);
+    if (bound > s->horizon) s->horizon = bound;
+    s->tuned = d0;
     return 1;
 }
 
@@ -297,6 +354,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
 {
     Channel *ch = c;
     (void)noSetPrior;
+    if (ch->s.r[VR_D0] != ch->s.tuned && !retune(ch, t)) return fmi2Error;
     if (!sample(&ch->s, t)) {
         say(&ch->host, fmi2Error, "a step that starts before the newest sample, or no memory for one more");
         return fmi2Error;

@@ -45,7 +45,7 @@
   <ModelVariables>
     <ScalarVariable name="mode" valueReference="0" description="How the channel carries its signal." causality="parameter" variability="fixed" initial="exact"><Enumeration declaredType="ChannelMode" start="0"/></ScalarVariable>
     <ScalarVariable name="delay_kind" valueReference="1" description="The base delay." causality="parameter" variability="fixed" initial="exact"><Enumeration declaredType="DelayKind" start="1"/></ScalarVariable>
-    <ScalarVariable name="d0" valueReference="2" description="constant part of the delay" causality="parameter" variability="fixed" initial="exact"><Real start="0.2" unit="s"/></ScalarVariable>
+    <ScalarVariable name="d0" valueReference="2" description="constant part of the delay" causality="parameter" variability="tunable" initial="exact"><Real start="0.2" unit="s"/></ScalarVariable>
     <ScalarVariable name="a[1]" valueReference="3" description="amplitude of sine 1" causality="parameter" variability="fixed" initial="exact"><Real start="0.05" unit="s"/></ScalarVariable>
     <ScalarVariable name="a[2]" valueReference="4" description="amplitude of sine 2" causality="parameter" variability="fixed" initial="exact"><Real start="0.06" unit="s"/></ScalarVariable>
     <ScalarVariable name="a[3]" valueReference="5" description="amplitude of sine 3" causality="parameter" variability="fixed" initial="exact"><Real start="0.02" unit="s"/></ScalarVariable>
@@ -61,11 +61,11 @@
     <ScalarVariable name="send_period" valueReference="15" description="packet mode: time between two packets" causality="parameter" variability="fixed" initial="exact"><Real start="0.001" unit="s"/></ScalarVariable>
     <ScalarVariable name="seed" valueReference="16" description="packet mode: seed of the jitter and loss random stream" causality="parameter" variability="fixed" initial="exact"><Integer start="1"/></ScalarVariable>
     <ScalarVariable name="jitter_kind" valueReference="17" description="packet mode: the random extra delay of a packet" causality="parameter" variability="fixed" initial="exact"><Enumeration declaredType="JitterKind" start="0"/></ScalarVariable>
-    <ScalarVariable name="jitter_mean" valueReference="18" description="mean of the normal jitter" causality="parameter" variability="fixed" initial="exact"><Real start="0" unit="s"/></ScalarVariable>
-    <ScalarVariable name="jitter_scale" valueReference="19" description="uniform width, normal std, gamma or Pareto scale" causality="parameter" variability="fixed" initial="exact"><Real start="0" unit="s"/></ScalarVariable>
+    <ScalarVariable name="jitter_mean" valueReference="18" description="mean of the normal jitter" causality="parameter" variability="tunable" initial="exact"><Real start="0" unit="s"/></ScalarVariable>
+    <ScalarVariable name="jitter_scale" valueReference="19" description="uniform width, normal std, gamma or Pareto scale" causality="parameter" variability="tunable" initial="exact"><Real start="0" unit="s"/></ScalarVariable>
     <ScalarVariable name="jitter_shape" valueReference="20" description="gamma or Pareto shape" causality="parameter" variability="fixed" initial="exact"><Real start="1"/></ScalarVariable>
     <ScalarVariable name="loss_kind" valueReference="21" description="packet mode: packet loss" causality="parameter" variability="fixed" initial="exact"><Enumeration declaredType="LossKind" start="0"/></ScalarVariable>
-    <ScalarVariable name="loss_rate" valueReference="22" description="Bernoulli loss probability" causality="parameter" variability="fixed" initial="exact"><Real start="0"/></ScalarVariable>
+    <ScalarVariable name="loss_rate" valueReference="22" description="Bernoulli loss probability" causality="parameter" variability="tunable" initial="exact"><Real start="0"/></ScalarVariable>
     <ScalarVariable name="ge_p" valueReference="23" description="Gilbert-Elliott: probability good -&gt; bad, per packet" causality="parameter" variability="fixed" initial="exact"><Real start="0"/></ScalarVariable>
     <ScalarVariable name="ge_r" valueReference="24" description="Gilbert-Elliott: probability bad -&gt; good, per packet" causality="parameter" variability="fixed" initial="exact"><Real start="1"/></ScalarVariable>
     <ScalarVariable name="ge_loss_good" valueReference="25" description="Gilbert-Elliott: loss probability in the good state" causality="parameter" variability="fixed" initial="exact"><Real start="0"/></ScalarVariable>

@@ -7,11 +7,10 @@ from __future__ import annotations
 
 from bisect import bisect_right
 from dataclasses import dataclass
-from math import cos, sin
+from math import copysign, cos, sin
 from typing import List, Sequence, Tuple
 
 from .kinds import DelayKind
-
 
 
 @dataclass(frozen=True)
@@ -27,11 +26,13 @@ class DelayModel:
     a: Tuple[float, ...] = (0.05, 0.06, 0.02)
     w: Tuple[float, ...] = (1.0, 3.0, 6.0)
 
-    def derivatives(self, t: float) -> Tuple[float, float, float]:
-        """``(d, d', d'')`` at time t, in s, 1 and 1/s."""
+    def derivatives(self, t: float, d0: float | None = None) -> Tuple[float, float, float]:
+        """``(d, d', d'')`` at time t, in s, 1 and 1/s; ``d0`` in place of the model's
+        own constant part when given (a retuned channel's, :class:`Retune`)."""
+        d = self.d0 if d0 is None else d0
         if self.kind == DelayKind.CONSTANT:
-            return self.d0, 0.0, 0.0
-        d, dd, ddd = self.d0, 0.0, 0.0
+            return d, 0.0, 0.0
+        dd, ddd = 0.0, 0.0
         for ai, wi in zip(self.a, self.w):
             s, c = sin(wi * t), cos(wi * t)
             d += ai * s
@@ -41,9 +42,47 @@ class DelayModel:
 
     def upper_bound(self) -> float:
         """A bound D >= d(t) for all t (s), used to forget samples no longer needed."""
-        if self.kind == DelayKind.CONSTANT:
-            return self.d0
-        return self.d0 + sum(abs(ai) for ai in self.a)
+        return self.d0 + self.amplitude()
+
+    def amplitude(self) -> float:
+        """``sum |a_i|`` (s): how far the profile swings about ``d0`` (0 for a constant)."""
+        return 0.0 if self.kind == DelayKind.CONSTANT else sum(abs(ai) for ai in self.a)
+
+    def retune_rate(self) -> float:
+        """The rate (s/s) at which a retuned ``d0`` moves: ``(1 - sum |a_i w_i|) / 2``,
+        so that ``|d'|`` stays below 1 during the move as it is without one."""
+        slope = 0.0 if self.kind == DelayKind.CONSTANT else sum(abs(ai * wi) for ai, wi in zip(self.a, self.w))
+        return (1.0 - slope) / 2.0
+
+
+@dataclass(frozen=True)
+class Retune:
+    """The constant part of a delay, ``d0``, moving from ``origin`` (at time ``start``)
+    to ``target`` at ``rate`` (s/s, signed), then staying there.
+
+    A delay set to a new value mid-run (a tunable ``d0``) does not jump: a jump up
+    would have the receiver see the sent signal run backwards, as no network does.
+    It moves at :meth:`DelayModel.retune_rate`: the image of the other side plays
+    slower while the delay grows, faster while it shrinks, and is never reversed.
+    """
+
+    start: float
+    origin: float
+    target: float
+    rate: float
+    end: float
+
+    @classmethod
+    def move(cls, origin: float, target: float, start: float, speed: float) -> "Retune":
+        """From ``origin`` at ``start`` (s) to ``target`` at ``speed`` (s/s, > 0)."""
+        rate = copysign(speed, target - origin)
+        return cls(start, origin, target, rate, start + (target - origin) / rate)
+
+    def at(self, t: float) -> Tuple[float, float]:
+        """``(d0, d0')`` at time t (s, 1)."""
+        if t >= self.end:
+            return self.target, 0.0
+        return self.origin + self.rate * (t - self.start), self.rate
 
 
 class SampleHistory:

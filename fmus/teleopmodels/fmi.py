@@ -133,10 +133,12 @@ class FmuFace(Fmi2Slave):
             self.units[name] = unit
 
     def parameter(self, name: str, value: float | int | bool | str, unit: str | None = None,
-                  description: str = "") -> None:
-        """A fixed parameter, set before initialization; its type is that of ``value``."""
+                  description: str = "", tunable: bool = False) -> None:
+        """A parameter set before initialization; its type is that of ``value``.
+        ``tunable``: it may also be set between steps, and the model takes the new
+        value from the next step on (the model checks it there)."""
         self._declare(name, value, Fmi2Causality.parameter, unit, description,
-                      Fmi2Variability.fixed, Fmi2Initial.exact)
+                      Fmi2Variability.tunable if tunable else Fmi2Variability.fixed, Fmi2Initial.exact)
 
     def option(self, name: str, default: Option, description: str = "") -> None:
         """A fixed parameter of the enumeration type ``type(default)`` (default
