@@ -9,8 +9,10 @@ SLOTS = 4
 class HandOperator(FmuFace):
     """A hand of mass ``m`` pulled to its reference by ``k``, ``b`` and holding the master
     tip through the grip ``kg``, ``bg`` (``teleopmodels.hand``); the reference makes up to
-    4 minimum-jerk moves from the master's initial tip. Direct feedthrough of the master's
-    joint state (the grip force depends on where the tip is)."""
+    4 minimum-jerk moves from the master's initial tip. While ``drag`` is true the
+    reference is ``x_drag`` instead, at rest (a person's pointer in a live console).
+    Direct feedthrough of the master's joint state (the grip force depends on where
+    the tip is)."""
 
     FEEDTHROUGH = True
     author = "teleop-cosim"
@@ -37,6 +39,9 @@ class HandOperator(FmuFace):
             self.input(f"q[{i}]", 0.0, "rad", f"master joint position {i}")
         for i in (1, 2):
             self.input(f"dq[{i}]", 0.0, "rad/s", f"master joint velocity {i}")
+        self.input("drag", False, None, "true: the reference is x_drag (a person's pointer), not the moves")
+        for i in (1, 2):
+            self.input(f"x_drag[{i}]", 0.0, "m", f"the reference while drag is true, {'xy'[i - 1]}")
         for i in (1, 2):
             self.output(f"F[{i}]", "N", f"hand force on the master tip, {'xy'[i - 1]}")
         for i in (1, 2):
@@ -76,11 +81,16 @@ class HandOperator(FmuFace):
         xm, vm = self._tip()
         self.F_1, self.F_2 = grip_force(self._p, self._xh, self._vh, xm, vm)
         self.x_hand_1, self.x_hand_2 = self._xh
-        self.x_ref_1, self.x_ref_2 = reference(self._moves, self._x0, t)[0]
+        self.x_ref_1, self.x_ref_2 = reference(*self._reference(), t)[0]
+
+    def _reference(self):
+        """The moves and their start point the reference follows now: the pointer
+        held (no moves from ``x_drag``) while ``drag`` is true."""
+        return ((), (self.x_drag_1, self.x_drag_2)) if self.drag else (self._moves, self._x0)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         xm, vm = self._tip()
-        self._xh, self._vh = hand_step(self._p, self._moves, self._x0, current_time, step_size, self._xh,
+        self._xh, self._vh = hand_step(self._p, *self._reference(), current_time, step_size, self._xh,
                                        self._vh, xm, vm, self.substeps)
         self._publish(current_time + step_size)
         return True

@@ -3,11 +3,15 @@
 ``teleop-cosim live SCENARIO`` runs the scenario paced to the wall clock
 (:mod:`.loops.pacing`) and serves one page on 127.0.0.1. The page draws both arms and
 the delayed image of the other arm that each controller receives, and plots the
-errors, torques and delays as they come; dragging the master's tip pulls it with a
-virtual spring, whose force becomes the master plant's input ``F[1]``, ``F[2]``
-(:func:`spring_force`; the operator's connection to it is taken out for the live run).
-The force goes in through :class:`.live_inputs.LiveInputs`, so it is recorded in
-``inputs.csv`` and ``replay.json`` gives the live run again, to the bit.
+errors, torques and delays as they come. Dragging the master's tip gives, as the
+scenario's ``live.drag`` says (:class:`Drive`): ``spring`` (the default), the force of
+a virtual spring to the pointer as the master plant's input ``F[1]``, ``F[2]``
+(:func:`spring_force`; the operator's connection to it is taken out for the live
+run); ``hand``, the pointer as the reference of the hand model that drives the master
+(its inputs ``drag``, ``x_drag[1]``, ``x_drag[2]``). The scenario's ``live.tunable``
+variables are sliders on the page. Everything goes in through
+:class:`.live_inputs.LiveInputs`, so it is recorded in ``inputs.csv`` and
+``replay.json`` gives the live run again, to the bit.
 
 The server (starlette on uvicorn, the ``live`` extra) and its rules:
 
@@ -29,6 +33,7 @@ stepping loop handed over (in a live run it hands over every :data:`HANDOVER` s)
 from __future__ import annotations
 
 import asyncio
+import dataclasses
 import json
 import logging
 import math
@@ -102,20 +107,47 @@ class LatestRow:
             return self._ticks, dict(self._row)
 
 
-def live_system(system: System) -> tuple[System, str]:
-    """``system`` with the master plant's force input unconnected (the console gives
-    it), and the master plant's name; the scenario needs an analysis section naming it."""
-    import dataclasses
+@dataclasses.dataclass(frozen=True)
+class Drive:
+    """What a page sets: the drag's ``mode`` (``spring``: the master ``plant``'s force;
+    ``hand``: the reference of the ``hand`` instance driving it) and the ``tunable``
+    sliders (``instance.variable`` -> ``(least, most)``)."""
 
+    mode: str
+    plant: str
+    hand: str | None
+    tunable: dict[str, tuple[float, float]]
+
+    def names(self) -> list[str]:
+        """The variables the page's live inputs may set."""
+        dragged = ([f"{self.hand}.drag", f"{self.hand}.x_drag[1]", f"{self.hand}.x_drag[2]"] if self.mode == "hand"
+                   else [f"{self.plant}.F[1]", f"{self.plant}.F[2]"])
+        return dragged + list(self.tunable)
+
+
+def live_system(system: System) -> tuple[System, Drive]:
+    """``system`` as a live run has it (for a spring, the master plant's force input
+    unconnected: the console gives it) and what the page drives; the scenario needs an
+    analysis section naming the master plant."""
     if not system.analysis:
         raise ScenarioError(system.file, "$", "a live run needs an analysis section (its master plant is driven)")
+    live = system.live or {"drag": "spring", "tunable": {}}
     plant = system.analysis["master"]["plant"]
     inputs = {f"F[{j}]" for j in (1, 2)}
     if not inputs <= set(system.instances[plant].variables):
         raise ScenarioError(system.file, "$.analysis.master.plant", f"the master plant '{plant}' has no force inputs "
                                                                    "F[1], F[2] for the console to drive")
-    kept = [c for c in system.connections if not (c.destination == plant and c.input in inputs)]
-    return dataclasses.replace(system, connections=kept), plant
+    if live["drag"] == "spring":
+        kept = [c for c in system.connections if not (c.destination == plant and c.input in inputs)]
+        return dataclasses.replace(system, connections=kept), Drive("spring", plant, None, live["tunable"])
+    sources = {c.source for c in system.connections if c.destination == plant and c.input in inputs}
+    hand = next(iter(sources)) if len(sources) == 1 else None
+    needed = ("drag", "x_drag[1]", "x_drag[2]")
+    if hand is None or not set(needed) <= set(system.instances[hand].variables):
+        raise ScenarioError(system.file, "$.live.drag", f"hand: the master plant's F[1], F[2] must come from one "
+                            f"instance with the inputs {', '.join(needed)} (a HandOperator); they come from "
+                            f"{', '.join(sorted(sources)) or 'nothing'}")
+    return system, Drive("hand", plant, hand, live["tunable"])
 
 
 class Console:
@@ -123,9 +155,9 @@ class Console:
     ``latest`` row, ``stop()`` (ends the run), the pace's statistics (``realtime()``),
     ``reset()`` (the run again from its start)."""
 
-    def __init__(self, system: System, plant: str, live: LiveInputs, latest: LatestRow, stop, realtime,
+    def __init__(self, system: System, drive: Drive, live: LiveInputs, latest: LatestRow, stop, realtime,
                  host: str = "127.0.0.1", port: int = 0, reset=None) -> None:
-        self.system, self.plant, self.live, self.latest = system, plant, live, latest
+        self.system, self.drive, self.live, self.latest = system, drive, live, latest
         self._stop, self._realtime, self._reset = stop, realtime, reset
         self.host, self.port = host, port
         self.token = secrets.token_urlsafe(24)
@@ -134,9 +166,10 @@ class Console:
         #: Set when a page presses Start: the run begins then.
         self.started = threading.Event()
         self._target: tuple[float, float] | None = None
+        self._given: tuple[float, float] | None = None  # the hand's reference last pushed
         self._server = None
         self._thread: threading.Thread | None = None
-        inst = system.instances[plant]
+        inst = system.instances[drive.plant]
         self.links = (float(inst.value("l1")), float(inst.value("l2")))
 
     @property
@@ -182,6 +215,24 @@ class Console:
 
         return Starlette(routes=[Route("/", index), WebSocketRoute("/ws", self._socket)])
 
+    def _gain(self) -> str:
+        """What the drag pulls with, as the page says it."""
+        if self.drive.mode == "spring":
+            k, b, limit = SPRING
+            return f"a spring to the pointer: {k:g} N/m, {b:g} N s/m, at most {limit:g} N"
+        v = self.system.instances[self.drive.hand].value
+        return (f"the hand's reference is the pointer: muscles {float(v('k')):g} N/m, {float(v('b')):g} N s/m; "
+                f"grip {float(v('kg')):g} N/m, {float(v('bg')):g} N s/m")
+
+    def _sliders(self) -> list[dict]:
+        out = []
+        for name, (least, most) in self.drive.tunable.items():
+            instance, _, variable = name.partition(".")
+            inst = self.system.instances[instance]
+            out.append({"name": name, "unit": inst.variables[variable].unit, "least": least, "most": most,
+                        "value": float(inst.value(variable))})
+        return out
+
     def _wall(self) -> dict | None:
         """The slave's wall, ``n . x = c`` in its base frame (m), when the environment has one on."""
         env = self.system.analysis.get("environment")
@@ -207,7 +258,8 @@ class Console:
         sides = {side: {"plant": an[side]["plant"], "controller": an[side]["controller"],
                         "seen": an[side].get("channel")} for side in ("master", "slave")}
         await ws.send_text(json.dumps({"type": "hello", "links": self.links, "stop": self.system.experiment.stop / 1e9,
-                                       "spring": SPRING, "frame_rate": FRAME_RATE, "sides": sides,
+                                       "drag": self.drive.mode, "gain": self._gain(), "hand": self.drive.hand,
+                                       "tunable": self._sliders(), "frame_rate": FRAME_RATE, "sides": sides,
                                        "wall": self._wall()}))
         sender = asyncio.create_task(self._frames(ws))
         try:
@@ -253,13 +305,20 @@ class Console:
                     raise ValueError("a target out of reach")
                 self._target = (x, y)
             elif kind == "release":
-                self._target = None
-                self.live.push(f"{self.plant}.F[1]", 0.0)
-                self.live.push(f"{self.plant}.F[2]", 0.0)
+                if self.drive.mode == "spring":  # the spring lets go; a hand holds where it was left
+                    self._target = None
+                    p = self.drive.plant
+                    self.live.push_all([(f"{p}.F[1]", 0.0), (f"{p}.F[2]", 0.0)])
+            elif kind == "tune":
+                name, value = message["name"], float(message["value"])
+                least, most = self.drive.tunable[name]
+                if not least <= value <= most:
+                    raise ValueError(f"{name} = {value!r} is outside [{least}, {most}]")
+                self.live.push(name, value)
             elif kind == "start":
                 self.started.set()
             elif kind == "reset" and self._reset is not None:
-                self._target = None
+                self._target = self._given = None
                 self._reset()
             elif kind == "pause":
                 self.live.hold()
@@ -274,17 +333,30 @@ class Console:
             self.refused += 1
             LOG.warning("console: a malformed message refused (%s)", exc)
 
+    def _give(self, row: dict[str, float]) -> tuple[float, float] | None:
+        """Push what the drag gives now (once a frame: one wake of the loop for all of
+        it): the spring's force from the latest row, or the hand's reference when the
+        pointer moved. The spring's force, for the page."""
+        target = self._target
+        if target is None or not row:
+            return None
+        if self.drive.mode == "hand":
+            if target != self._given:
+                h = self.drive.hand
+                self.live.push_all([(f"{h}.drag", 1.0), (f"{h}.x_drag[1]", target[0]), (f"{h}.x_drag[2]", target[1])])
+                self._given = target
+            return None
+        p = self.drive.plant
+        force = spring_force(target, (row[f"{p}.q[1]"], row[f"{p}.q[2]"]), (row[f"{p}.dq[1]"], row[f"{p}.dq[2]"]),
+                             self.links)
+        self.live.push_all([(f"{p}.F[1]", force[0]), (f"{p}.F[2]", force[1])])
+        return force
+
     async def _frames(self, ws) -> None:
         period = 1.0 / FRAME_RATE
         while True:
             ticks, row = self.latest.latest()
-            force = None
-            if self._target is not None and row:
-                p = self.plant
-                force = spring_force(self._target, (row[f"{p}.q[1]"], row[f"{p}.q[2]"]),
-                                     (row[f"{p}.dq[1]"], row[f"{p}.dq[2]"]), self.links)
-                self.live.push(f"{p}.F[1]", force[0])
-                self.live.push(f"{p}.F[2]", force[1])
+            force = self._give(row)
             rt = self._realtime() or {}
             await ws.send_text(json.dumps({"type": "frame", "t": ticks / 1e9, "row": row, "force": force,
                                            "paused": self.live.holding,
@@ -294,11 +366,12 @@ class Console:
             await asyncio.sleep(period)
 
 
-def shown(system: System, plant: str) -> list[str]:
+def shown(system: System, drive: Drive) -> list[str]:
     """The outputs a page shows: both plants' q and dq, what each channel delivers, each
-    controller's e and tau, each channel's delay and losses (where it has them)."""
+    controller's e and tau, each channel's delay and losses (where it has them), and
+    a dragged hand's position."""
     an = system.analysis
-    names = []
+    names = [f"{drive.hand}.x_hand[{j}]" for j in (1, 2)] if drive.mode == "hand" else []
     for side in ("master", "slave"):
         names += [f"{an[side]['plant']}.{v}[{j}]" for v in ("q", "dq") for j in (1, 2)]
         names += [f"{an[side]['controller']}.{v}[{j}]" for v in ("e", "tau") for j in (1, 2)]
@@ -322,9 +395,9 @@ def live(system: System, out, host: str = "127.0.0.1", port: int = 0, rtf: float
     from .loops.pacing import Pace
     from .runner import run_scenario
 
-    system, plant = live_system(system)
-    inputs = LiveInputs([f"{plant}.F[1]", f"{plant}.F[2]"])
-    latest = LatestRow(shown(system, plant))
+    system, drive = live_system(system)
+    inputs = LiveInputs(drive.names())
+    latest = LatestRow(shown(system, drive))
     running: list = []  # the master algorithm of the run going on
     stopped, resetting = threading.Event(), threading.Event()
 
@@ -345,7 +418,7 @@ def live(system: System, out, host: str = "127.0.0.1", port: int = 0, rtf: float
         if stopped.is_set() or resetting.is_set():  # asked while the run was being made
             algorithm.request_stop()
 
-    console = Console(system, plant, inputs, latest, stop, lambda: running[0].realtime() if running else None,
+    console = Console(system, drive, inputs, latest, stop, lambda: running[0].realtime() if running else None,
                       host, port, reset)
     if host not in ("127.0.0.1", "localhost", "::1"):
         LOG.warning("the console listens on %s: anyone who can reach it and has its address can drive the run", host)

@@ -133,13 +133,21 @@ class LiveInputs:
 
     def push(self, name: str, value: float) -> None:
         """Set ``name`` to ``value`` at the next communication point."""
-        if name not in self._names:
-            raise KeyError(f"'{name}' is not one of the live inputs ({', '.join(sorted(self._names))})")
-        value = float(value)
-        if not math.isfinite(value):
-            raise ValueError(f"'{name}': {value!r} is not a finite value")
+        self.push_all([(name, value)])
+
+    def push_all(self, changes: Iterable[tuple[str, float]]) -> None:
+        """Set each ``(name, value)`` at the next communication point, all at the same
+        one (one wake of the loop for all)."""
+        checked = []
+        for name, value in changes:
+            if name not in self._names:
+                raise KeyError(f"'{name}' is not one of the live inputs ({', '.join(sorted(self._names))})")
+            value = float(value)
+            if not math.isfinite(value):
+                raise ValueError(f"'{name}': {value!r} is not a finite value")
+            checked.append((name, value))
         with self._lock:
-            self._changes.append((name, value))
+            self._changes += checked
         if self.wake is not None:
             self.wake.value = 0
 

@@ -65,4 +65,6 @@ def document(system: System) -> dict:
         doc["analysis"] = system.analysis
     if system.inputs is not None:
         doc["inputs"] = str(system.inputs)
+    if system.live is not None:
+        doc["live"] = system.live
     return doc

@@ -145,6 +145,9 @@ class System:
     analysis: dict | None
     #: The recorded input changes the run applies (``inputs`` of the scenario), if any.
     inputs: Path | None = None
+    #: What a person may change in a live run (``live`` of the scenario): ``drag``
+    #: and ``tunable`` (``instance.variable`` -> ``(least, most)``), checked here.
+    live: dict | None = None
 
 
 #: The outputs the metrics read from each analysis role (a controller's adaptive
@@ -560,7 +563,29 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
     system = System(file, doc.get("description", ""), instances, connections, experiment, recording, analysis)
     if "inputs" in doc:
         system = dataclasses.replace(system, inputs=_recorded_inputs(file, system, doc["inputs"]))
+    if "live" in doc:
+        system = dataclasses.replace(system, live=_live(file, system, doc["live"]))
     return system
+
+
+def _live(file: Path, system: System, live: dict) -> dict:
+    """The ``live`` entry, each tunable a Real that can be set between steps with a
+    finite range ``least < most``."""
+    from .execution import settable
+
+    tunable = {}
+    for name, (least, most) in live.get("tunable", {}).items():
+        path = f"$.live.tunable['{name}']"
+        try:
+            _, var = settable(system, name)
+        except (KeyError, ValueError, TypeError) as exc:
+            raise ScenarioError(file, path, exc.args[0]) from None
+        if var.type != "Real":
+            raise ScenarioError(file, path, f"'{name}' is a {var.type}: a slider sets a Real")
+        if not (math.isfinite(least) and math.isfinite(most) and least < most):
+            raise ScenarioError(file, path, f"[{least}, {most}] is no range: two finite numbers, the least first")
+        tunable[name] = (float(least), float(most))
+    return {"drag": live.get("drag", "spring"), "tunable": tunable}
 
 
 def _recorded_inputs(file: Path, system: System, name: str) -> Path:

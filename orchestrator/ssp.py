@@ -52,7 +52,7 @@ SSM = "http://ssp-standard.org/SSP1/SystemStructureParameterMapping"
 #: Type of the annotation that carries what SSP 1.0 cannot say.
 ANNOTATION = "org.teleop-cosim.scenario"
 #: The scenario entries the annotation carries (what SSP 1.0 cannot say).
-CARRIED = frozenset({"description", "experiment", "recording", "analysis"})
+CARRIED = frozenset({"description", "experiment", "recording", "analysis", "live"})
 _TC = "urn:teleop-cosim:scenario"
 SSD_NAME = "SystemStructure.ssd"
 #: Name of every component's inline parameter set: hosts that apply only a named set
@@ -122,7 +122,7 @@ def system_structure(system: System, packed: dict[Path, str] | None = None) -> b
 
 def scenario_sections(system: System) -> dict:
     """The scenario sections SSP 1.0 has no element for, from the system: the
-    description, the experiment (s), the recording and the analysis."""
+    description, the experiment (s), the recording, the analysis and the live entry."""
     ex, rec = system.experiment, system.recording
     carried: dict = {"description": system.description} if system.description else {}
     carried["experiment"] = {"start": to_seconds(ex.start), "stop": to_seconds(ex.stop), "step": to_seconds(ex.step),
@@ -135,6 +135,8 @@ def scenario_sections(system: System) -> dict:
         carried["recording"]["interval"] = to_seconds(rec.interval)
     if system.analysis:
         carried["analysis"] = system.analysis
+    if system.live is not None:
+        carried["live"] = system.live
     return carried
 
 

@@ -5,6 +5,7 @@ Resume lets it go on, the recorded run replays to the bit, and the server refuse
 it must."""
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
@@ -35,13 +36,29 @@ def test_the_spring_pulls_the_tip_to_the_target_and_is_cut_to_its_limit():
     assert fx == pytest.approx(-20.0 * (-links[0] * np.sin(q[0]) - links[1] * np.sin(q[0] + q[1])))
 
 
-def _live(tmp_path: Path, stop: float = 20.0) -> tuple[subprocess.Popen, str]:
-    proc = subprocess.Popen([sys.executable, "-m", "orchestrator", "live", str(SCENARIOS / "paper_1ms.json"),
+def _live(tmp_path: Path, stop: float = 20.0, scenario: str = "paper_1ms.json") -> tuple[subprocess.Popen, str]:
+    proc = subprocess.Popen([sys.executable, "-m", "orchestrator", "live", str(SCENARIOS / scenario),
                              "--out", str(tmp_path / "live"), "--stop", str(stop)], cwd=PROJECT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     line = proc.stdout.readline()
     assert line.startswith("console at http://127.0.0.1:"), line + proc.stderr.read()
     return proc, line.split()[-1]
+
+
+@contextlib.contextmanager
+def _console(tmp_path: Path, browser, **live):
+    """A page on a live run; on leaving, Stop pressed on it and the run's end awaited."""
+    proc, url = _live(tmp_path, **live)
+    try:
+        page = browser.new_page(viewport={"width": 1300, "height": 800})
+        page.goto(url)
+        yield page
+        page.click("#stop")
+        proc.wait(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, proc.stderr.read()
 
 
 @pytest.fixture
@@ -67,10 +84,7 @@ def _tip_px(page) -> tuple[float, float]:
 
 
 def test_a_person_drags_the_master_and_the_slave_follows_with_the_delay(tmp_path, fmus, browser):
-    proc, url = _live(tmp_path)
-    try:
-        page = browser.new_page(viewport={"width": 1300, "height": 800})
-        page.goto(url)
+    with _console(tmp_path, browser) as page:
         page.click("#start")
         page.wait_for_function("() => teleop.frames() > 5", timeout=30_000)
         f0, t0 = page.evaluate("teleop.frames()"), time.monotonic()
@@ -96,12 +110,6 @@ def test_a_person_drags_the_master_and_the_slave_follows_with_the_delay(tmp_path
         assert page.evaluate("teleop.last().t") == held and page.inner_text("#pause") == "Resume"
         page.click("#pause")
         page.wait_for_function(f"() => teleop.last().t > {held} + 0.2", timeout=10_000)
-        page.click("#stop")
-        proc.wait(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-    assert proc.returncode == 0, proc.stderr.read()
     out = tmp_path / "live"
     record = json.loads((out / "run.json").read_text())
     assert record["status"] == "interrupted" and record["realtime"]["points"] == record["steps"]
@@ -122,11 +130,51 @@ def test_a_person_drags_the_master_and_the_slave_follows_with_the_delay(tmp_path
     found = lags[int(np.argmax(score))] * dt
     assert abs(found - delay) <= 0.1 * delay, (found, delay)
     # and the recorded run replays to the bit
+    _replays_to_the_bit(tmp_path, out)
+
+
+def _replays_to_the_bit(tmp_path: Path, out: Path) -> None:
     replayed = subprocess.run([sys.executable, "-m", "orchestrator", "run", str(out / "replay.json"), "--out",
                                str(tmp_path / "replayed"), "--quiet", "--no-figures"], cwd=PROJECT,
                               capture_output=True, text=True, timeout=300)
     assert replayed.returncode == 0, replayed.stderr
     assert (out / "timeseries.csv").read_bytes() == (tmp_path / "replayed" / "timeseries.csv").read_bytes()
+
+
+def test_a_drag_moves_the_hands_reference_and_a_slider_retunes_the_delay(tmp_path, fmus, browser):
+    # wall_contact: "drag": "hand", and the two channels' d0 live-tunable
+    with _console(tmp_path, browser, stop=6.0, scenario="wall_contact.json") as page:
+        page.wait_for_function("() => teleop.hello() !== null", timeout=30_000)
+        assert page.locator("#sliders input").count() == 2 and "hand's reference" in page.inner_text("#gain")
+        page.click("#start")
+        page.wait_for_function("() => teleop.frames() > 5 && teleop.last().t > 0.3", timeout=30_000)
+        x, y = _tip_px(page)
+        page.mouse.move(x, y)
+        page.mouse.down()
+        for k in range(20):  # the hand's reference 0.1 m down, then left there
+            page.mouse.move(x, y + 11 * (k + 1) / 20)
+            time.sleep(0.02)
+        page.mouse.up()
+        time.sleep(0.5)
+        tuned_at = page.evaluate("""() => { const s = document.querySelector("#sliders input[data-name='channel_ms.d0']");
+                                 s.value = 0.5; s.dispatchEvent(new Event('change')); return teleop.last().t; }""")
+        page.wait_for_function(f"() => teleop.last().t > {tuned_at} + 1.2", timeout=20_000)
+    out = tmp_path / "live"
+    rows = [r.split(",") for r in (out / "inputs.csv").read_text().splitlines()[1:]]
+    assert ["operator.drag", "1.0"] in [r[1:] for r in rows]
+    x_drag = [float(r[2]) for r in rows if r[1] == "operator.x_drag[2]"]
+    tuned = [(int(r[0]), float(r[2])) for r in rows if r[1] == "channel_ms.d0"]
+    assert tuned and tuned[-1][1] == pytest.approx(0.5, abs=0.87 / 200)  # the slider has 200 steps
+    data = np.genfromtxt(out / "timeseries.csv", delimiter=",", names=True)
+    # from the drag on, the hand's reference is the pointer: where the drag left it
+    assert data["operatorx_ref2"][-1] == x_drag[-1] and x_drag[-1] < x_drag[0] - 0.05
+    # d0 moved from 0.2 towards 0.5 at (1 - sum |a w|) / 2 = 0.325 s/s from the tick it was set at
+    t, d = data["time"], data["channel_msdelay"]
+    sines = 0.05 * np.sin(t) + 0.06 * np.sin(3 * t) + 0.02 * np.sin(6 * t)
+    moved = np.minimum(0.2 + 0.325 * np.clip(t - tuned[0][0] / 1e9, 0, None), tuned[0][1])
+    np.testing.assert_allclose(d - sines, moved, atol=2e-6)  # the CSV's 6 digits
+    assert moved[-1] > 0.4
+    _replays_to_the_bit(tmp_path, out)
 
 
 def test_the_server_refuses_a_wrong_token_or_origin_and_survives_malformed_messages_and_resets(tmp_path, fmus):
@@ -154,14 +202,15 @@ def test_the_server_refuses_a_wrong_token_or_origin_and_survives_malformed_messa
             assert json.loads(ws.recv(timeout=10))["type"] == "hello"
             ws.send(json.dumps({"type": "start"}))
             for bad in ("not json", json.dumps({"type": "drag", "x": "NaN", "y": 0}), json.dumps({"type": "jump"}),
-                        json.dumps({"x": 1})):
+                        json.dumps({"x": 1}), json.dumps({"type": "tune", "name": "channel_ms.d0", "value": 5.0}),
+                        json.dumps({"type": "tune", "name": "master_ctrl.lam[1]", "value": 1.0})):
                 ws.send(bad)
             deadline = time.monotonic() + 20
             refused, t = 0, 0.0
-            while time.monotonic() < deadline and (refused < 4 or t < 0.5):
+            while time.monotonic() < deadline and (refused < 6 or t < 0.5):
                 message = json.loads(ws.recv(timeout=10))
                 refused, t = message.get("refused", 0) - 3, message["t"]  # less the three refused above
-            assert refused == 4 and t >= 0.5  # each counted, none acted on, and the run goes on
+            assert refused == 6 and t >= 0.5  # each counted, none acted on, and the run goes on
             ws.send(json.dumps({"type": "reset"}))  # the run again from its start
             deadline, again = time.monotonic() + 20, t
             while time.monotonic() < deadline and again >= t - 0.3:

@@ -94,3 +94,29 @@ def test_the_hand_operator_fmu_follows_the_closed_form(fmus):
             assert ry == target
     finally:
         fmu.close()
+
+
+def test_while_drag_is_true_the_reference_is_the_pointer_held(fmus):
+    """No moves; from 0.1 s on ``drag`` is true and ``x_drag`` 0.2 m below the tip: the
+    hand's step response is the closed form's, 0.1 s later, and its reference the pointer."""
+    x0 = tip_position(0.87, 0.76, *Q0)
+    target = x0[1] - 0.2
+    fmu = Single(fmus["HandOperator"])
+    fmu.set_many({"q[1]": Q0[0], "q[2]": Q0[1]})
+    fmu.start()
+    w = sqrt((P.k + P.kg) / P.m)
+    try:
+        for k in range(1, 601):
+            if k == 101:  # before the step from 0.1 s
+                fmu.set_many({"x_drag[1]": x0[0], "x_drag[2]": target})
+                fmu.slave._fmu.setBoolean([fmu.vars["drag"].valueReference], [True])
+            fmu.step_to(k * 1e-3)
+            yh, rx, ry = fmu.get("x_hand[2]", "x_ref[1]", "x_ref[2]")
+            if k <= 100:
+                assert yh == x0[1] and ry == x0[1]  # at rest on the initial tip
+            else:
+                assert yh == pytest.approx(closed_form((k - 100) * 1e-3, x0[1], target, x0[1])[0],
+                                           abs=(w * 1e-3) ** 4 * 0.2)
+                assert (rx, ry) == (x0[0], target)
+    finally:
+        fmu.close()

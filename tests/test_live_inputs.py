@@ -103,6 +103,27 @@ def test_inputs_the_run_cannot_set_are_refused_before_it_runs(tmp_path, fmus):
         LiveInputs(["master_plant.F[1]"]).push("master_plant.F[1]", float("nan"))
 
 
+def test_a_live_entry_names_settable_reals_with_ranges_and_a_hand_to_drag(tmp_path, fmus):
+    from orchestrator.console import live_system
+
+    file, doc = _unpushed(tmp_path)
+    for tunable, path, said in (({"master_plant.l1": [0.5, 1.0]}, "$.live.tunable['master_plant.l1']", "fixed parameter"),
+                                ({"channel_ms.d0": [1.0, 0.5]}, "$.live.tunable['channel_ms.d0']", "no range"),
+                                ({"nobody.d0": [0.1, 0.5]}, "$.live.tunable['nobody.d0']", "no instance.variable"),
+                                ({"channel_ms.mode": [0, 1]}, "$.live.tunable['channel_ms.mode']", "fixed parameter")):
+        with pytest.raises(ScenarioError) as err:
+            from_document(file, {**doc, "live": {"tunable": tunable}}, orchestrator.build.resolve_model)
+        assert err.value.path == path and said in err.value.message, err.value
+    system = from_document(file, {**doc, "live": {"drag": "hand"}}, orchestrator.build.resolve_model)
+    with pytest.raises(ScenarioError) as err:  # paper_1ms's operator is no hand, and here it is not connected
+        live_system(system)
+    assert err.value.path == "$.live.drag" and "come from nothing" in err.value.message
+    hand = load_system(SCENARIOS / "wall_contact.json")
+    kept, drive = live_system(hand)
+    assert kept.connections == hand.connections and drive.names() == [
+        "operator.drag", "operator.x_drag[1]", "operator.x_drag[2]", "channel_ms.d0", "channel_sm.d0"]
+
+
 def test_a_study_replays_a_recorded_run_over_other_networks(tmp_path, fmus):
     """One person's motion (a recorded run's inputs) under two delays: each variant
     applies the same changes at the same ticks; the unchanged delay gives the recorded

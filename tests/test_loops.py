@@ -16,7 +16,7 @@ from orchestrator.build import BuildError
 from orchestrator.loops import native
 from orchestrator.observers.recorder import Recorder
 from orchestrator.runner import columns, load_system, run_scenario
-from orchestrator.writers import parquet_writer
+from orchestrator.writers import Column, parquet_writer
 from orchestrator.writers.memory import Table
 from orchestrator.scenario import with_overrides
 from orchestrator.study import load_study, variant_system
@@ -271,3 +271,17 @@ def test_run_log_names_the_loop_and_why_python(tmp_path, monkeypatch, fmus):
         native._library.cache_clear()
     log = (tmp_path / "python" / "run.log").read_text()
     assert "stepping loop: python (the native loop is not available: " in log and "no-such-cc" in log
+
+
+def test_the_recorder_keeps_the_point_a_stopped_run_ended_at():
+    """With an interval, the first point of each interval and the last point of the
+    run: the stop time, or where a stopped run ended (its replay to there ends alike)."""
+    for last, recorded in ((15, [0, 12, 15]), (12, [0, 12])):
+        table = Table()
+        recorder = Recorder([Column("a.y", "", "", "output")], [table], 0, 1000, interval=10)
+        recorder.on_start({"a.y": 0}, 0, np.zeros(1))
+        ticks = np.arange(3, last + 1, 3, dtype=np.int64)
+        recorder.on_steps(ticks, ticks[:, np.newaxis].astype(float))
+        recorder.on_end(RuntimeError("stopped"))
+        t, values = table.table()
+        assert np.round(t * 1e9).astype(int).tolist() == recorded and values[:, 0].tolist() == recorded

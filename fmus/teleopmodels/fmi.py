@@ -149,8 +149,12 @@ class FmuFace(Fmi2Slave):
         self.parameter(name, int(default), None, description or kind.__doc__.strip())
         self.options[name] = kind
 
-    def input(self, name: str, start: float, unit: str | None = None, description: str = "") -> None:
-        """A continuous Real input with its start value."""
+    def input(self, name: str, start: float | bool, unit: str | None = None, description: str = "") -> None:
+        """An input with its start value: a continuous Real, or for a ``bool`` start
+        a discrete Boolean."""
+        if isinstance(start, bool):
+            self._declare(name, start, Fmi2Causality.input, unit, description, Fmi2Variability.discrete, None)
+            return
         self._declare(name, float(start), Fmi2Causality.input, unit, description,
                       Fmi2Variability.continuous, None)
 

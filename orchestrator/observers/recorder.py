@@ -3,7 +3,9 @@
 Which points: every communication point, or with an ``interval`` the first
 communication point at or after each instant ``start + k interval`` (the grid
 instant itself whenever the interval is a whole number of nominal steps, since the
-master's step always returns to its grid), and always the stop time. Rows are kept
+master's step always returns to its grid), and always the last point: the stop time,
+or where a run that was stopped or failed ended (so a stopped run and its replay to
+that point end on the same row). Rows are kept
 in a block of :data:`BLOCK` rows and handed to every writer when the block is full
 and at least about once a second of wall time (:data:`FLUSH_SECONDS`), then at the
 end of the run (also when it failed), so a run that is killed leaves every row up to
@@ -37,6 +39,7 @@ class Recorder:
         self._metadata = dict(metadata or {})
         self._block = FixedBlocks(BLOCK, len(columns), self._write)
         self._key = -1  # the recording interval a row was last taken in (the first is 0)
+        self._untaken: tuple[np.ndarray, np.ndarray] | None = None  # the last point, when not recorded
         self._flushed = time.monotonic()
 
     def on_start(self, index: Mapping[str, int], ticks: int, values: np.ndarray) -> None:
@@ -56,6 +59,8 @@ class Recorder:
             self._key = int(keys[-1])
             if len(taken):
                 self._block.add(ticks[taken], rows[np.ix_(taken, self._pick)])
+            last = len(ticks) - 1
+            self._untaken = None if len(taken) and taken[-1] == last else (ticks[last:].copy(), rows[last:, self._pick])
         if self._block.n and time.monotonic() - self._flushed >= FLUSH_SECONDS:
             self._block.drain()
 
@@ -71,6 +76,8 @@ class Recorder:
 
     def on_end(self, error: BaseException | None) -> None:
         try:
+            if self._untaken is not None:
+                self._block.add(*self._untaken)
             self._block.drain()
         finally:
             for w in self._writers:
