@@ -28,7 +28,7 @@ The server (starlette on uvicorn, the ``live`` extra) and its rules:
   ``run.json`` says how it ended); closing the last page ends it as a Stop does.
 
 Frames go to the page :data:`FRAME_RATE` times a second, each the latest row the
-stepping loop handed over (in a live run it hands over every :data:`HANDOVER` s).
+stepping loop handed over (a paced run hands over every :data:`.loops.pacing.HANDOVER` s).
 """
 from __future__ import annotations
 
@@ -54,8 +54,6 @@ LOG = logging.getLogger("orchestrator")
 
 #: Frames per second sent to a page.
 FRAME_RATE = 40
-#: How often (s) the stepping loop hands its rows over in a live run.
-HANDOVER = 1 / 120
 #: The largest message a page may send (bytes), and the most it may send a second.
 MOST_BYTES = 1024
 MOST_RATE = 200
@@ -355,11 +353,12 @@ class Console:
     async def _frames(self, ws) -> None:
         period = 1.0 / FRAME_RATE
         while True:
+            paused = self.live.held  # read first: when held, the row read next is the last there is
             ticks, row = self.latest.latest()
             force = self._give(row)
             rt = self._realtime() or {}
             await ws.send_text(json.dumps({"type": "frame", "t": ticks / 1e9, "row": row, "force": force,
-                                           "paused": self.live.holding,
+                                           "paused": paused,
                                            "target": self._target, "lag_p99": rt.get("lag_p99_s"),
                                            "overruns": rt.get("overruns"), "rtf": rt.get("achieved_rtf"),
                                            "refused": self.refused}, allow_nan=False, default=str))
@@ -432,7 +431,7 @@ def live(system: System, out, host: str = "127.0.0.1", port: int = 0, rtf: float
             inputs.take(0)  # what the last run left unapplied is not this one's
             try:
                 _, stats = run_scenario(system, out, figures_on=False, quiet=True, observers=[latest], loop=loop,
-                                        pace=Pace.of(rtf), inputs=inputs, handover=HANDOVER, on_ready=ready)
+                                        pace=Pace.of(rtf), inputs=inputs, on_ready=ready)
             except RunInterrupted as exc:
                 if exc.signal or not (stopped.is_set() or resetting.is_set()):
                     raise

@@ -109,6 +109,7 @@ class LiveInputs:
         self._lock = threading.Condition()
         self._changes: list[tuple[str, float]] = []
         self._hold = False
+        self._held = False  # the loop is waiting at a point
         self.wake = None
 
     def hold(self) -> None:
@@ -126,7 +127,13 @@ class LiveInputs:
 
     @property
     def holding(self) -> bool:
+        """A hold was asked (the loop may still be stepping to the point it stops at)."""
         return self._hold
+
+    @property
+    def held(self) -> bool:
+        """The loop is held at a point: its rows so far handed over, none coming."""
+        return self._held
 
     def names(self) -> set[str]:
         return set(self._names)
@@ -159,7 +166,9 @@ class LiveInputs:
         """The changes pushed so far, once the run is not held (waiting while it is)."""
         with self._lock:
             while self._hold:
+                self._held = True
                 self._lock.wait()
+            self._held = False
             out, self._changes = self._changes, []
         return out
 

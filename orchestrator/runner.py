@@ -32,10 +32,11 @@ from .analysis.metrics import MetricsObserver
 from .analysis.summary import print_summary, write_summary
 from .files import GrowingFile, clear, locked, write_atomically
 from .live_inputs import FILE as INPUTS_FILE, AppliedInputs, InputSource, RecordedInputs
+from .loops import pacing
 from .loops.pacing import Pace
 from .observers import Observer
 from .observers.progress import terminal_progress
-from .observers.recorder import Recorder
+from .observers.recorder import FLUSH_SECONDS, Recorder
 from .scenario import ScenarioError, System, load, with_overrides
 from .writers import FORMATS, Column
 from .writers.memory import Table
@@ -157,7 +158,7 @@ def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool
                  observers: Sequence[Observer] = (), origin: dict | None = None,
                  loop: str = "auto", command: Sequence[str] | None = None,
                  pace: Pace | None = None, inputs: InputSource | None = None,
-                 handover: float = loops.HANDOVER_SECONDS,
+                 handover: float | None = None,
                  on_ready: Callable[[MasterAlgorithm], None] | None = None) -> tuple[dict | None, RunStats]:
     """Run, stepped by ``loop`` (:data:`orchestrator.loops.LOOPS`; either loop gives
     the same bytes), and write every result file into ``out``; returns the metrics
@@ -169,7 +170,10 @@ def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool
     ``inputs`` (else the scenario's recorded ``inputs``) sets unconnected inputs between
     steps (:mod:`.live_inputs`): every change applied goes into ``inputs.csv``, and
     ``replay.json`` is the scenario that applies them again. ``handover`` (s) bounds
-    the wall time between two hand-overs of rows to the observers; ``on_ready`` gets the
+    the wall time between two hand-overs of rows to the observers (default
+    :data:`.loops.HANDOVER_SECONDS`, and for a paced run :data:`.loops.pacing.HANDOVER`,
+    with the rows written at every hand-over: a paced run's lag is what one hand-over
+    costs, not what a second of rows costs to format); ``on_ready`` gets the
     master algorithm before it runs (to stop it from elsewhere). The observers and the
     algorithm are made first, so a scenario they cannot serve is refused before
     anything is written."""
@@ -179,8 +183,11 @@ def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool
     resolved_doc = resolved.document(system)
     ex, rec = system.experiment, system.recording
     writers = [FORMATS[f](out) for f in rec.formats]
+    if handover is None:
+        handover = loops.HANDOVER_SECONDS if pace is None else pacing.HANDOVER
     watchers: list[Observer] = [Recorder(columns(system, rec.columns), writers, ex.start, ex.stop, rec.interval,
-                                         {"run.json": json.dumps(record), "resolved.json": json.dumps(resolved_doc)})]
+                                         {"run.json": json.dumps(record), "resolved.json": json.dumps(resolved_doc)},
+                                         flush=FLUSH_SECONDS if pace is None else 0.0)]
     try:
         metrics = MetricsObserver(system) if system.analysis else None
     except ValueError as exc:  # a start value the analysis reads, missing or garbled in a model description

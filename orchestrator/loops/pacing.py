@@ -31,6 +31,10 @@ import time
 
 from teleopmodels.timebase import TICKS_PER_SECOND
 
+#: How often (s of wall time) a paced run hands its rows over: often, so that what the
+#: observers do with them (a CSV formats every row) is a little at a time, never a
+#: stall of many points at once.
+HANDOVER = 1 / 120
 #: Lags at or below this (s) are the first bin; above, 100 bins per decade.
 FLOOR = 1e-7
 PER_DECADE = 100

@@ -7,7 +7,8 @@ master's step always returns to its grid), and always the last point: the stop t
 or where a run that was stopped or failed ended (so a stopped run and its replay to
 that point end on the same row). Rows are kept
 in a block of :data:`BLOCK` rows and handed to every writer when the block is full
-and at least about once a second of wall time (:data:`FLUSH_SECONDS`), then at the
+and at least about once a second of wall time (:data:`FLUSH_SECONDS`; a paced run
+asks for every hand-over, so that no hand-over formats much at once), then at the
 end of the run (also when it failed), so a run that is killed leaves every row up to
 its last flush.
 """
@@ -29,10 +30,12 @@ FLUSH_SECONDS = 0.5
 
 
 class Recorder:
-    """Records ``columns`` (``instance.variable``) to ``writers``."""
+    """Records ``columns`` (``instance.variable``) to ``writers``, handing them rows
+    when ``flush`` s of wall time have passed since the last time (at a hand-over)."""
 
     def __init__(self, columns: Sequence[Column], writers: Sequence[Writer], start: int, stop: int,
-                 interval: int | None = None, metadata: Mapping[str, str] | None = None) -> None:
+                 interval: int | None = None, metadata: Mapping[str, str] | None = None,
+                 flush: float = FLUSH_SECONDS) -> None:
         self.needs = tuple(c.name for c in columns)
         self._columns, self._writers = list(columns), list(writers)
         self._start, self._stop, self._interval = start, stop, interval
@@ -40,7 +43,7 @@ class Recorder:
         self._block = FixedBlocks(BLOCK, len(columns), self._write)
         self._key = -1  # the recording interval a row was last taken in (the first is 0)
         self._untaken: tuple[np.ndarray, np.ndarray] | None = None  # the last point, when not recorded
-        self._flushed = time.monotonic()
+        self._flush, self._flushed = flush, time.monotonic()
 
     def on_start(self, index: Mapping[str, int], ticks: int, values: np.ndarray) -> None:
         self._pick = np.array([index[name] for name in self.needs], dtype=np.intp)
@@ -61,7 +64,7 @@ class Recorder:
                 self._block.add(ticks[taken], rows[np.ix_(taken, self._pick)])
             last = len(ticks) - 1
             self._untaken = None if len(taken) and taken[-1] == last else (ticks[last:].copy(), rows[last:, self._pick])
-        if self._block.n and time.monotonic() - self._flushed >= FLUSH_SECONDS:
+        if self._block.n and time.monotonic() - self._flushed >= self._flush:
             self._block.drain()
 
     def _write(self, ticks: np.ndarray, rows: np.ndarray) -> None:
