@@ -27,7 +27,7 @@ def _instance(fmu):
 TYPED = {"TwoLinkArm": ["Enumeration", "Integer"], "DelayChannel": ["Enumeration", "Integer"],
          "NtsmController": ["Enumeration", "Integer"], "Ntsm1Controller": ["Enumeration", "Integer"],
          "Ntsm2Controller": ["Enumeration", "Integer"], "PdDampingController": [], "PdPlusDampingController": [],
-         "WaveController": ["Enumeration"], "Operator": [], "HandOperator": ["Integer"],
+         "WaveController": ["Enumeration"], "Operator": [], "HandOperator": ["Boolean", "Integer"],
          "Environment": ["Boolean"], "Recorder": [],
          "TwoLinkArmC": ["Enumeration", "Integer"], "OperatorC": [], "EnvironmentC": ["Boolean"],
          "DelayChannelC": ["Enumeration", "Integer"], "NtsmControllerC": ["Enumeration", "Integer"]}
