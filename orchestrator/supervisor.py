@@ -14,6 +14,9 @@ every result as an unsupervised run does (:func:`orchestrator.cli.main`). The pa
   the cause (the exit code or the signal) and the last time reached (the last whole row
   of ``timeseries.csv``), prints one line, and exits with 1 (or 130/143 for a run ended
   by the user's signals);
+* when the child ended its run (``run.json`` says complete, failed or interrupted) and
+  then died of a signal at its exit (pythonfmu 0.7.0 can corrupt its heap there), the
+  run's own end stands: one warning line, and the exit status of that end;
 * removes the child's temporary folder, whatever happened.
 
 The child is in a process group of its own, so that a terminal's Ctrl-C reaches it
@@ -110,6 +113,20 @@ def _report(out: Path, code: int, killed: bool) -> str | None:
     return why
 
 
+#: The exit status of a run that ended so, by its run.json status (interrupted: by the
+#: signal forwarded, else SIGINT's).
+_ENDED = {"complete": 0, "failed": 1}
+
+
+def _ended_then_died(out: Path, code: int, interrupts: list[int]) -> int:
+    """The exit status of a child that ended its run and then died of signal ``-code``."""
+    status = json.loads((out / "run.json").read_text()).get("status")
+    name = signal.Signals(-code).name if -code in signal.valid_signals() else f"signal {-code}"
+    print(f"warning: the run's process died of {name} at its exit, after the run ended ({status}); its results "
+          "are complete (pythonfmu 0.7.0 can corrupt its heap at exit)", file=sys.stderr)
+    return _ENDED.get(status, 128 + (interrupts[0] if interrupts else signal.SIGINT))
+
+
 @contextlib.contextmanager
 def forwarding(child: Callable[[], int | None]) -> Iterator[list[int]]:
     """While in the block, the first SIGINT or SIGTERM this process gets is sent on to
@@ -150,6 +167,6 @@ def supervise(argv: list[str], out: Path) -> int:
     killed = len(interrupts) > 1 and code == -signal.SIGKILL
     why = _report(out, code, killed)
     if why is None:
-        return code if code >= 0 else 128 - code
+        return code if code >= 0 else _ended_then_died(out, code, interrupts)
     print(f"error: {why}; the rows recorded so far are in {out}, run.json says how it ended", file=sys.stderr)
     return 128 + interrupts[0] if killed else 1

@@ -113,7 +113,8 @@ BAD_INPUT = {
                          "$.connections[28]", "more than 10000 elements"),
     "a self-loop on a feedthrough FMU": (lambda d: d.update({"instances": {"e": {"fmu": "Environment"}},
                                                               "connections": [["e.F[1]", "e.q[1]"]], "recording": {}})
-                                         or d.pop("analysis"), "$.connections", "feeds its own input"),
+                                         or [d.pop(k) for k in ("analysis", "live")], "$.connections",
+                                         "feeds its own input"),
     "a stop that needs too many steps": (lambda d: d["experiment"].update({"stop": 1e300}),
                                          "$.experiment.stop", "more than 1000000000 steps"),
     "a Real parameter that is not finite": (lambda d: d["instances"]["master_plant"]["parameters"].update({"m1": 1e400}),

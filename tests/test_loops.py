@@ -126,7 +126,7 @@ def _failed_run(loop: str, tmp_path: Path) -> str:
     assert run["status"] == "failed" and run["steps"] > 0
     assert "state not finite" in (out / "run.log").read_text()  # the FMU's own message, forwarded
     assert len((out / "timeseries.csv").read_text().splitlines()) == 2 + run["steps"]  # header, start, each step
-    return err.split("error: ")[-1]
+    return err.split("error: ")[-1].split(" warning: ")[0]  # not a crash at exit after it (supervisor)
 
 
 def test_both_loops_fail_naming_the_same_instance_call_and_time(tmp_path, fmus):

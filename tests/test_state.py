@@ -21,12 +21,13 @@ CASES = {"DelayChannel-packets": ("DelayChannel", {"mode": 1, "delay_kind": 0, "
          # the slave end's commanded position and the passivity controller's books are state too
          "WaveController-slave-tdpa": ("WaveController", {"side": 1, "treatment": 2}),
          "HandOperator-move": ("HandOperator", {"moves": 1, "move_start[1]": 0.1, "move_duration[1]": 0.2,
-                                                "move_x[1]": 1.0, "move_y[1]": 0.5})}
+                                                "move_x[1]": 1.0, "move_y[1]": 0.5}),
+         "HandOperator-drag": ("HandOperator", {"drag": True})}  # its reference the moving x_drag
 
 
 def _inputs(single: Single) -> list[dict[str, float]]:
     """One set of input values per step, smooth enough to keep every model in range."""
-    names = [v.name for v in single.md.modelVariables if v.causality == "input"]
+    names = [v.name for v in single.md.modelVariables if v.causality == "input" and v.type == "Real"]
     phase = np.random.default_rng(7).uniform(0, 6, len(names))
     return [{n: float(0.3 * np.sin(3 * k * H + p)) for n, p in zip(names, phase)} for k in range(STEPS)]
 

@@ -16,7 +16,7 @@ import pytest
 from conftest import PROJECT
 from probe import build_probe
 
-FAULTS = {"segfault": 1, "hang": 2, "exit": 3}
+FAULTS = {"segfault": 1, "hang": 2, "exit": 3, "abort at exit": 4}
 
 
 @pytest.fixture(scope="module")
@@ -47,6 +47,17 @@ def test_a_run_whose_process_crashes_or_exits_is_reported_failed(tmp_path, probe
     assert record["exit"] == (-signal.SIGSEGV if fault == "segfault" else 0)
     assert record["time_reached"] is None or 0.0 < record["time_reached"] <= 0.5
     assert not list((tmp_path / "tmp").iterdir())  # the child's temporary folder, FMUs unpacked there, is gone
+
+
+def test_a_run_whose_process_dies_at_its_exit_after_the_run_ended_keeps_its_end(tmp_path, probe):
+    # pythonfmu 0.7.0 can corrupt its heap at exit (FMI-NOTES): the run was complete
+    argv, env, out = _command(tmp_path, probe, "abort at exit")
+    proc = subprocess.run(argv, env=env, cwd=PROJECT, capture_output=True, text=True, timeout=120)
+    err = " ".join(proc.stderr.split())
+    assert proc.returncode == 0, err
+    assert "died of SIGABRT at its exit, after the run ended (complete); its results are complete" in err
+    record = json.loads((out / "run.json").read_text())
+    assert record["status"] == "complete" and record.get("error") is None
 
 
 def test_a_run_hung_in_an_fmu_ends_at_the_second_sigterm(tmp_path, probe):

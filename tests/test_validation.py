@@ -39,7 +39,8 @@ CONTRACT["WaveController"] = {"inputs": {**_CTRL["inputs"], "w_in[1]": None, "w_
                               "outputs": {**_CTRL["outputs"], "w_out[1]": None, "w_out[2]": None,
                                           **{f"E_{n}": "J" for n in ("sent", "port", "obs", "pc")}}}
 # the hand: the operator's force on the master tip, from the master's joint state
-CONTRACT["HandOperator"] = {"inputs": CONTRACT["Environment"]["inputs"],
+CONTRACT["HandOperator"] = {"inputs": {**CONTRACT["Environment"]["inputs"], "drag": None, "x_drag[1]": "m",
+                                       "x_drag[2]": "m"},
                             "outputs": {**{f"{n}[{j}]": u for n, u in (("F", "N"), ("x_hand", "m"), ("x_ref", "m"))
                                            for j in (1, 2)}}}
 TWINS = ("TwoLinkArm", "Operator", "Environment", "DelayChannel", "NtsmController")

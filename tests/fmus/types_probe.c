@@ -15,7 +15,11 @@
    requires_tolerance, fmi2ExitInitializationMode fails when no tolerance was given.
    With fixed_step > 0, a step of another size is an error. With fault = 1, 2 or 3 the
    first step that ends after fault_time segfaults, never returns, or calls exit(0):
-   a model that crashes, hangs or ends its host. */
+   a model that crashes, hangs or ends its host. With fault = 4 it steps well and the
+   process aborts at its exit (an atexit handler calling abort): the heap corruption
+   that pythonfmu 0.7.0 can leave to a process's exit, after the run has ended. */
+#define _GNU_SOURCE /* dladdr */
+#include <dlfcn.h>
 #include <math.h>
 #include <signal.h>
 #include <stdio.h>
@@ -27,7 +31,18 @@
 
 enum { R_GAIN, R_U, R_Y, R_H, R_END, R_TOL, R_STEP, R_FIXED, R_FAULT_TIME, N_REAL };
 enum { I_OFFSET, I_K, I_Y, I_COUNT, I_CHOICE, I_E, I_YENUM, I_FAULT, N_INT };
-enum { FAULT_NONE, FAULT_SEGFAULT, FAULT_HANG, FAULT_EXIT };
+enum { FAULT_NONE, FAULT_SEGFAULT, FAULT_HANG, FAULT_EXIT, FAULT_ABORT_AT_EXIT };
+
+static void abort_now(void) { abort(); }
+
+/* Abort at the process's exit: this library stays loaded (a host's dlclose would run
+   its atexit handlers at once), and its handler aborts. */
+static void abort_at_exit(void)
+{
+    Dl_info info;
+    if (dladdr((void *)abort_now, &info) && info.dli_fname) dlopen(info.dli_fname, RTLD_NOW | RTLD_NODELETE);
+    atexit(abort_now);
+}
 enum { B_INVERT, B_IN, B_Y, B_EVEN, B_REQUIRES, N_BOOL };
 enum { S_TAG, S_LABEL, N_STRING };
 
@@ -127,7 +142,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
         p->time = p->r[R_END];
         return fmi2Discard;
     }
-    if (p->i[I_FAULT] != FAULT_NONE && t + h > p->r[R_FAULT_TIME]) {
+    if (p->i[I_FAULT] == FAULT_ABORT_AT_EXIT && p->i[I_COUNT] == 0) abort_at_exit();
+    else if (p->i[I_FAULT] != FAULT_NONE && t + h > p->r[R_FAULT_TIME]) {
         if (p->i[I_FAULT] == FAULT_SEGFAULT) raise(SIGSEGV);
         if (p->i[I_FAULT] == FAULT_HANG) for (;;) pause();
         if (p->i[I_FAULT] == FAULT_EXIT) exit(0);
