@@ -133,6 +133,7 @@ class MasterAlgorithm:
                                         self.layout.events if ex.variable_step else [], ticks=ex.start, pace=pace,
                                         handover=handover)
         self._signal = 0
+        self._rtf: float | None = None  # a real-time factor asked for, taken at the next point
         self.inputs, self._applied = inputs, applied
         for name in sorted(inputs.names()) if inputs is not None else ():
             settable(system, name)  # an input it cannot set is refused before the run
@@ -153,6 +154,15 @@ class MasterAlgorithm:
         """A paced run's lag and achieved factor so far (None: unpaced)."""
         pace = self._stepping.pace
         return None if pace is None else loops.pacing.summary(pace, self.system.experiment.start, self.ticks)
+
+    def request_rtf(self, rtf: float) -> None:
+        """Pace at ``rtf`` from the next communication point on (a paced run with an
+        input source, which takes it there: a live run; safe from another thread)."""
+        if self._stepping.pace is None or self.inputs is None:
+            raise ValueError("only a paced run with inputs changes its real-time factor while it runs")
+        loops.pacing.Pace.of(rtf)  # the same check, here, in the caller's thread
+        self._rtf = rtf
+        self._stepping.pause_at.value = 0
 
     def request_stop(self, signal: int = 0) -> None:
         """End the run after the step in progress (safe from a signal handler; the
@@ -206,8 +216,12 @@ class MasterAlgorithm:
         not the paced run's lag (:func:`.loops.pacing.held`)."""
         t0 = time.monotonic()
         changes = self.inputs.take(self.ticks)
-        if self._stepping.pace is not None:
-            loops.pacing.held(self._stepping.pace, time.monotonic() - t0)
+        pace = self._stepping.pace
+        if pace is not None:
+            loops.pacing.held(pace, time.monotonic() - t0)
+            rtf, self._rtf = self._rtf, None
+            if rtf is not None:
+                loops.pacing.retime(pace, self.system.experiment.start, self.ticks, rtf)
         for name, value in changes:
             execution.set(name, value)
         if changes and self._applied is not None:
@@ -215,6 +229,8 @@ class MasterAlgorithm:
         pause = self._stepping.pause_at
         pause.value = loops.NEVER
         due = self.inputs.due()  # after NEVER: a change pushed meanwhile lowers it again
+        if self._rtf is not None:  # a factor asked for meanwhile: at the next point
+            due = 0
         if due != loops.NEVER:
             pause.value = due
 

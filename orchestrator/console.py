@@ -54,6 +54,8 @@ LOG = logging.getLogger("orchestrator")
 
 #: Frames per second sent to a page.
 FRAME_RATE = 40
+#: The real-time factors a page may choose.
+RTF_CHOICES = (0.1, 0.25, 0.5, 1.0, 2.0)
 #: The largest message a page may send (bytes), and the most it may send a second.
 MOST_BYTES = 1024
 MOST_RATE = 200
@@ -151,12 +153,16 @@ def live_system(system: System) -> tuple[System, Drive]:
 class Console:
     """The page, its WebSocket and what they drive: the run's ``live`` inputs, its
     ``latest`` row, ``stop()`` (ends the run), the pace's statistics (``realtime()``),
-    ``reset()`` (the run again from its start)."""
+    ``reset()`` (the run again from its start), ``rtf(factor)`` (pace at another
+    real-time factor from the next point on: one of :data:`RTF_CHOICES` or the one
+    the run began with)."""
 
     def __init__(self, system: System, drive: Drive, live: LiveInputs, latest: LatestRow, stop, realtime,
-                 host: str = "127.0.0.1", port: int = 0, reset=None) -> None:
+                 host: str = "127.0.0.1", port: int = 0, reset=None, rtf=None, factor: float = 1.0) -> None:
         self.system, self.drive, self.live, self.latest = system, drive, live, latest
-        self._stop, self._realtime, self._reset = stop, realtime, reset
+        self._stop, self._realtime, self._reset, self._rtf = stop, realtime, reset, rtf
+        self.factor = factor  # the real-time factor asked for (the page's choice, else --rtf)
+        self.choices = tuple(sorted({*RTF_CHOICES, factor}))
         self.host, self.port = host, port
         self.token = secrets.token_urlsafe(24)
         self.refused = 0  # messages and connections not acted on
@@ -257,7 +263,8 @@ class Console:
                         "seen": an[side].get("channel")} for side in ("master", "slave")}
         await ws.send_text(json.dumps({"type": "hello", "links": self.links, "stop": self.system.experiment.stop / 1e9,
                                        "drag": self.drive.mode, "gain": self._gain(), "hand": self.drive.hand,
-                                       "tunable": self._sliders(), "frame_rate": FRAME_RATE, "sides": sides,
+                                       "tunable": self._sliders(), "rtf": self.factor, "rtf_choices": self.choices,
+                                       "frame_rate": FRAME_RATE, "sides": sides,
                                        "wall": self._wall()}))
         sender = asyncio.create_task(self._frames(ws))
         try:
@@ -313,6 +320,12 @@ class Console:
                 if not least <= value <= most:
                     raise ValueError(f"{name} = {value!r} is outside [{least}, {most}]")
                 self.live.push(name, value)
+            elif kind == "rtf" and self._rtf is not None:
+                factor = float(message["value"])
+                if factor not in self.choices:
+                    raise ValueError(f"a real-time factor of {factor!r} is none of {self.choices}")
+                self.factor = factor
+                self._rtf(factor)
             elif kind == "start":
                 self.started.set()
             elif kind == "reset" and self._reset is not None:
@@ -417,8 +430,12 @@ def live(system: System, out, host: str = "127.0.0.1", port: int = 0, rtf: float
         if stopped.is_set() or resetting.is_set():  # asked while the run was being made
             algorithm.request_stop()
 
+    def retime(factor: float) -> None:
+        if running:
+            running[0].request_rtf(factor)
+
     console = Console(system, drive, inputs, latest, stop, lambda: running[0].realtime() if running else None,
-                      host, port, reset)
+                      host, port, reset, retime, rtf)
     if host not in ("127.0.0.1", "localhost", "::1"):
         LOG.warning("the console listens on %s: anyone who can reach it and has its address can drive the run", host)
     console.start()
@@ -431,7 +448,7 @@ def live(system: System, out, host: str = "127.0.0.1", port: int = 0, rtf: float
             inputs.take(0)  # what the last run left unapplied is not this one's
             try:
                 _, stats = run_scenario(system, out, figures_on=False, quiet=True, observers=[latest], loop=loop,
-                                        pace=Pace.of(rtf), inputs=inputs, on_ready=ready)
+                                        pace=Pace.of(console.factor), inputs=inputs, on_ready=ready)
             except RunInterrupted as exc:
                 if exc.signal or not (stopped.is_set() or resetting.is_set()):
                     raise

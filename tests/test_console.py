@@ -177,6 +177,16 @@ def test_a_drag_moves_the_hands_reference_and_a_slider_retunes_the_delay(tmp_pat
     _replays_to_the_bit(tmp_path, out)
 
 
+def _newest(ws) -> tuple[float, float]:
+    """The wall time now and the simulated time of the newest frame (those queued read)."""
+    t = json.loads(ws.recv(timeout=10))["t"]
+    while True:
+        try:
+            t = json.loads(ws.recv(timeout=0.03))["t"]
+        except TimeoutError:
+            return time.monotonic(), t
+
+
 def test_the_server_refuses_a_wrong_token_or_origin_and_survives_malformed_messages_and_resets(tmp_path, fmus):
     import urllib.error
     import urllib.request
@@ -203,14 +213,21 @@ def test_the_server_refuses_a_wrong_token_or_origin_and_survives_malformed_messa
             ws.send(json.dumps({"type": "start"}))
             for bad in ("not json", json.dumps({"type": "drag", "x": "NaN", "y": 0}), json.dumps({"type": "jump"}),
                         json.dumps({"x": 1}), json.dumps({"type": "tune", "name": "channel_ms.d0", "value": 5.0}),
-                        json.dumps({"type": "tune", "name": "master_ctrl.lam[1]", "value": 1.0})):
+                        json.dumps({"type": "tune", "name": "master_ctrl.lam[1]", "value": 1.0}),
+                        json.dumps({"type": "rtf", "value": 0.3})):
                 ws.send(bad)
             deadline = time.monotonic() + 20
             refused, t = 0, 0.0
-            while time.monotonic() < deadline and (refused < 6 or t < 0.5):
+            while time.monotonic() < deadline and (refused < 7 or t < 0.5):
                 message = json.loads(ws.recv(timeout=10))
                 refused, t = message.get("refused", 0) - 3, message["t"]  # less the three refused above
-            assert refused == 6 and t >= 0.5  # each counted, none acted on, and the run goes on
+            assert refused == 7 and t >= 0.5  # each counted, none acted on, and the run goes on
+            ws.send(json.dumps({"type": "rtf", "value": 0.5}))  # half speed from the next point on
+            time.sleep(0.3)
+            begun = _newest(ws)
+            time.sleep(1.5)
+            ended = _newest(ws)
+            assert (ended[1] - begun[1]) / (ended[0] - begun[0]) == pytest.approx(0.5, abs=0.05)
             ws.send(json.dumps({"type": "reset"}))  # the run again from its start
             deadline, again = time.monotonic() + 20, t
             while time.monotonic() < deadline and again >= t - 0.3:

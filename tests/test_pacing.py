@@ -10,7 +10,7 @@ import pytest
 from conftest import SCENARIOS
 from orchestrator import loops
 from orchestrator.loops import pacing
-from orchestrator.loops.pacing import FellBehind, Pace
+from orchestrator.loops.pacing import FellBehind, Pace, retime
 from orchestrator.runner import load_system, run_scenario
 from orchestrator.stepwise import Simulation
 from teleopmodels.timebase import TICKS_PER_SECOND
@@ -95,3 +95,14 @@ def test_pacing_refuses_factors_and_bounds_that_are_no_positive_numbers():
     for rtf, strict in ((0.0, None), (-1.0, None), (float("inf"), None), (1.0, 0.0), (1.0, float("nan"))):
         with pytest.raises(ValueError):
             Pace.of(rtf, strict)
+
+
+def test_a_new_factor_keeps_the_point_it_is_taken_at_due_when_it_was():
+    pace = Pace.of(1.0)
+    pace.started, pace.wall0 = 1, 100.0
+    start, tick = 0, 2 * TICKS_PER_SECOND  # 2 s simulated: due at wall 102 s
+    retime(pace, start, tick, 0.5)
+    assert pace.rtf == 0.5 and pace.wall0 + 2.0 / 0.5 == 102.0  # still due at 102 s
+    assert pace.wall0 + 3.0 / 0.5 == 104.0  # a simulated second later: two wall seconds later
+    with pytest.raises(ValueError, match="positive and finite"):
+        retime(pace, start, tick, 0.0)

@@ -114,6 +114,17 @@ def wait(pace: Pace, start: int, tick: int, clock=time.monotonic) -> bool:
     return True
 
 
+def retime(pace: Pace, start: int, tick: int, rtf: float) -> None:
+    """Pace at ``rtf`` from the point ``tick`` on (the run began at ``start``): that
+    point stays due when it was, the later ones come at the new factor."""
+    if not (rtf > 0 and math.isfinite(rtf)):
+        raise ValueError(f"the real-time factor must be positive and finite, got {rtf!r}")
+    if pace.started:
+        span = (tick - start) / TICKS_PER_SECOND
+        pace.wall0 += span / pace.rtf - span / rtf
+    pace.rtf = rtf
+
+
 def held(pace: Pace, seconds: float) -> None:
     """The run was held ``seconds`` of wall time between two points (paused): every
     later point is due that much later."""
