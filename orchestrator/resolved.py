@@ -65,6 +65,8 @@ def document(system: System) -> dict:
         doc["analysis"] = system.analysis
     if system.inputs is not None:
         doc["inputs"] = str(system.inputs)
+    if system.shared is not None:
+        doc["shared"] = system.shared
     if system.live is not None:
         doc["live"] = system.live
     return doc

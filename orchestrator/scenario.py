@@ -145,6 +145,9 @@ class System:
     analysis: dict | None
     #: The recorded input changes the run applies (``inputs`` of the scenario), if any.
     inputs: Path | None = None
+    #: Parameters declared once and bound to several instances (``shared`` of the
+    #: scenario, as written; their values are already in the bound instances).
+    shared: dict | None = None
     #: What a person may change in a live run (``live`` of the scenario): ``drag``
     #: and ``tunable`` (``instance.variable`` -> ``(least, most)``), checked here.
     live: dict | None = None
@@ -416,6 +419,43 @@ def load(file: Path | str, resolve_model: Callable[[str], Path | None]) -> Syste
     return from_document(file, read_json(file), resolve_model)
 
 
+def _set_parameter(file: Path, inst: Instance, pname: str, value, path: str) -> None:
+    """Give ``inst``'s variable ``pname`` the start ``value`` (the document's, at JSON
+    ``path``), checked against its model description."""
+    md, var = inst.md, inst.variables.get(pname)
+    if var is None:
+        raise ScenarioError(file, path, f"{md.modelName} has no variable '{pname}'")
+    why = not_settable(var)
+    if why:
+        raise ScenarioError(file, path, f"'{pname}' of {md.modelName} {why}")
+    if var.type == "Enumeration":  # an item by its name or its value
+        try:
+            value = enumerations.value_of(var, value)
+        except ValueError as exc:
+            raise ScenarioError(file, path, f"'{pname}' of {md.modelName} {exc}") from None
+    if not _typed(value, var.type):
+        raise ScenarioError(file, path, f"'{pname}' of {md.modelName} is {var.type}, got {json.dumps(value)}")
+    inst.parameters[pname] = (var.type, var.valueReference, float(value) if var.type == "Real" else value)
+
+
+def _bind_shared(file: Path, doc: dict, instances: dict[str, Instance]) -> None:
+    """Give every variable a ``shared`` parameter binds its value. A copy the document
+    also sets is accepted when equal, refused (naming both) when it contradicts it."""
+    for name, spec in doc.get("shared", {}).items():
+        for k, ref in enumerate(spec["binds"]):
+            path = f"$.shared.{name}.binds[{k}]"
+            inst_name, _, var_name = ref.partition(".")
+            inst = instances.get(inst_name)
+            if inst is None:
+                raise ScenarioError(file, path, f"unknown instance '{inst_name}' in '{ref}'")
+            own = inst.parameters.get(var_name)
+            _set_parameter(file, inst, var_name, spec["value"], path)
+            if own is not None and own != inst.parameters[var_name]:
+                raise ScenarioError(file, f"$.instances.{inst_name}.parameters['{var_name}']",
+                                    f"{own[2]!r} contradicts the shared parameter '{name}' ({spec['value']!r}, "
+                                    f"$.shared.{name}) it is bound to: set the shared parameter, or unbind it")
+
+
 def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | None]) -> System:
     """Validate a scenario document that came from ``file`` (FMU paths are relative to
     its folder; errors name it) against the schema and the FMUs."""
@@ -450,22 +490,9 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
                                 "remove the digest to run the FMU as it is")
         inst = Instance(name, fmu, md, {v.name: v for v in md.modelVariables})
         for pname, value in spec.get("parameters", {}).items():
-            ppath = f"{where}.parameters['{pname}']"
-            var = inst.variables.get(pname)
-            if var is None:
-                raise ScenarioError(file, ppath, f"{md.modelName} has no variable '{pname}'")
-            why = not_settable(var)
-            if why:
-                raise ScenarioError(file, ppath, f"'{pname}' of {md.modelName} {why}")
-            if var.type == "Enumeration":  # an item by its name or its value
-                try:
-                    value = enumerations.value_of(var, value)
-                except ValueError as exc:
-                    raise ScenarioError(file, ppath, f"'{pname}' of {md.modelName} {exc}") from None
-            if not _typed(value, var.type):
-                raise ScenarioError(file, ppath, f"'{pname}' of {md.modelName} is {var.type}, got {json.dumps(value)}")
-            inst.parameters[pname] = (var.type, var.valueReference, float(value) if var.type == "Real" else value)
+            _set_parameter(file, inst, pname, value, f"{where}.parameters['{pname}']")
         instances[name] = inst
+    _bind_shared(file, doc, instances)
     try:
         isolation.check({name: inst.fmu for name, inst in instances.items()})
     except isolation.CodeConflict as exc:
@@ -565,6 +592,8 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
         system = dataclasses.replace(system, inputs=_recorded_inputs(file, system, doc["inputs"]))
     if "live" in doc:
         system = dataclasses.replace(system, live=_live(file, system, doc["live"]))
+    if "shared" in doc:
+        system = dataclasses.replace(system, shared=doc["shared"])
     return system
 
 

@@ -52,7 +52,7 @@ SSM = "http://ssp-standard.org/SSP1/SystemStructureParameterMapping"
 #: Type of the annotation that carries what SSP 1.0 cannot say.
 ANNOTATION = "org.teleop-cosim.scenario"
 #: The scenario entries the annotation carries (what SSP 1.0 cannot say).
-CARRIED = frozenset({"description", "experiment", "recording", "analysis", "live"})
+CARRIED = frozenset({"description", "experiment", "recording", "analysis", "live", "shared"})
 _TC = "urn:teleop-cosim:scenario"
 SSD_NAME = "SystemStructure.ssd"
 #: Name of every component's inline parameter set: hosts that apply only a named set
@@ -122,7 +122,8 @@ def system_structure(system: System, packed: dict[Path, str] | None = None) -> b
 
 def scenario_sections(system: System) -> dict:
     """The scenario sections SSP 1.0 has no element for, from the system: the
-    description, the experiment (s), the recording, the analysis and the live entry."""
+    description, the experiment (s), the recording, the analysis, the live entry and the
+    shared parameters."""
     ex, rec = system.experiment, system.recording
     carried: dict = {"description": system.description} if system.description else {}
     carried["experiment"] = {"start": to_seconds(ex.start), "stop": to_seconds(ex.stop), "step": to_seconds(ex.step),
@@ -137,6 +138,8 @@ def scenario_sections(system: System) -> dict:
         carried["analysis"] = system.analysis
     if system.live is not None:
         carried["live"] = system.live
+    if system.shared is not None:
+        carried["shared"] = system.shared
     return carried
 
 

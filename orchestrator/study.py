@@ -109,6 +109,11 @@ def _apply(study_file: Path, base_doc: dict, name: str, spec: dict) -> dict:
             doc["instances"][inst] = new
         else:
             doc["instances"][inst].setdefault("parameters", {}).update(change.get("parameters", {}))
+    for shared, value in spec.get("shared", {}).items():  # one value for every instance it binds
+        if shared not in doc.get("shared", {}):
+            raise ScenarioError(study_file, f"$.variants.{name}.shared.{shared}",
+                                f"the base scenario declares no shared parameter '{shared}'")
+        doc["shared"][shared]["value"] = value
     doc["experiment"].update(spec.get("experiment", {}))
     return doc
 
