@@ -89,3 +89,12 @@ def test_wall_contact_with_its_link_lengths_shared_runs_as_with_the_defaults_the
         doc["experiment"]["stop"] = 0.5
     a, b = orchestrator.run(shared), orchestrator.run(unshared)
     assert a.columns == b.columns and (a.values == b.values).all()
+
+
+def test_an_ssp_package_carries_the_shared_parameters(tmp_path, fmus):
+    from orchestrator import ssp
+
+    system = _system(_doc())
+    back = ssp.load(ssp.export(system, tmp_path / "wall.ssp"), orchestrator.build.resolve_model)
+    assert back.shared == system.shared
+    assert [back.instances[i].value("l1") for i in ("slave_plant", "environment")] == [0.87, 0.87]
