@@ -121,8 +121,11 @@ def test_a_person_drags_the_master_and_the_slave_follows_with_the_delay(tmp_path
     first = int(rows[0].split(",")[0]) / 1e9
     window = (t >= first) & (t <= first + 4.0)
     assert np.ptp(qm[window]) > 0.05  # the master moved under the drag
-    # the slave follows with the master-to-slave delay: the lag that best matches them
-    delay = float(np.mean(data["channel_msdelay"][window]))
+    # the slave follows with the master-to-slave delay: the lag that best matches them is
+    # the delay the motion travelled with, the channel's delay weighted by how fast what
+    # the slave receives moves (d(t) swings by 0.13 s, and the motion is mostly at the drag)
+    received = np.abs(np.gradient(data["channel_msy1"][window], t[window])) ** 2
+    delay = float(np.sum(received * data["channel_msdelay"][window]) / np.sum(received))
     dt = t[1] - t[0]
     a, b = qm[window] - qm[window].mean(), qs[window] - qs[window].mean()
     lags = np.arange(0, int(1.0 / dt))
