@@ -180,14 +180,14 @@ def test_a_drag_moves_the_hands_reference_and_a_slider_retunes_the_delay(tmp_pat
     _replays_to_the_bit(tmp_path, out)
 
 
-def _newest(ws) -> tuple[float, float]:
-    """The wall time now and the simulated time of the newest frame (those queued read)."""
-    t = json.loads(ws.recv(timeout=10))["t"]
+def _reading(ws, seconds: float) -> tuple[float, float]:
+    """Read frames as they come for ``seconds``: the wall time of the last and its
+    simulated time (reading keeps the client's queue from filling and going stale)."""
+    end = time.monotonic() + seconds
     while True:
-        try:
-            t = json.loads(ws.recv(timeout=0.03))["t"]
-        except TimeoutError:
-            return time.monotonic(), t
+        t, now = json.loads(ws.recv(timeout=10))["t"], time.monotonic()
+        if now >= end:
+            return now, t
 
 
 def test_the_server_refuses_a_wrong_token_or_origin_and_survives_malformed_messages_and_resets(tmp_path, fmus):
@@ -196,7 +196,7 @@ def test_the_server_refuses_a_wrong_token_or_origin_and_survives_malformed_messa
 
     from websockets.sync.client import connect
 
-    proc, url = _live(tmp_path, stop=5.0)
+    proc, url = _live(tmp_path, stop=10.0)  # ends when the page closes, well before
     base, token = url.split("/?token=")
     ws_url = base.replace("http://", "ws://") + "/ws?token="
     try:
@@ -226,10 +226,8 @@ def test_the_server_refuses_a_wrong_token_or_origin_and_survives_malformed_messa
                 refused, t = message.get("refused", 0) - 3, message["t"]  # less the three refused above
             assert refused == 7 and t >= 0.5  # each counted, none acted on, and the run goes on
             ws.send(json.dumps({"type": "rtf", "value": 0.5}))  # half speed from the next point on
-            time.sleep(0.3)
-            begun = _newest(ws)
-            time.sleep(1.5)
-            ended = _newest(ws)
+            begun = _reading(ws, 0.3)
+            ended = _reading(ws, 1.5)
             assert (ended[1] - begun[1]) / (ended[0] - begun[0]) == pytest.approx(0.5, abs=0.05)
             ws.send(json.dumps({"type": "reset"}))  # the run again from its start
             deadline, again = time.monotonic() + 20, t
