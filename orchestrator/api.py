@@ -114,12 +114,12 @@ def run(scenario: str | Path | Mapping, *, stop: float | None = None, step: floa
         metrics = _missing_as_null(metrics) if metrics is not None else None
         record_ = json.loads((Path(out) / "run.json").read_text())
     else:
-        observer = MetricsObserver(system) if system.analysis else None
+        observer = MetricsObserver(system) if system.declared else None
         if inputs is None and system.inputs is not None:
             inputs = RecordedInputs(system.inputs)
         stats, _ = simulate(system, observers=[recorder, *([observer] if observer else [])], loop=loop, pace=pace,
                             inputs=inputs)
-        metrics = _missing_as_null(observer.result()) if observer else None
+        metrics = _missing_as_null(observer.report()) if observer else None
         record_ = provenance.provenance(system, ["api.run"])
         if stats.realtime is not None:
             record_["realtime"] = stats.realtime

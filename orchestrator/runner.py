@@ -27,7 +27,6 @@ from teleopmodels.timebase import to_seconds
 
 from . import build, loops, provenance, resolved, ssp
 from .algorithm import MasterAlgorithm, RunInterrupted, RunStats
-from .analysis import figures
 from .analysis.metrics import MetricsObserver
 from .analysis.summary import print_summary, write_summary
 from .files import GrowingFile, clear, locked, write_atomically
@@ -188,16 +187,13 @@ def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool
     watchers: list[Observer] = [Recorder(columns(system, rec.columns), writers, ex.start, ex.stop, rec.interval,
                                          {"run.json": json.dumps(record), "resolved.json": json.dumps(resolved_doc)},
                                          flush=FLUSH_SECONDS if pace is None else 0.0)]
-    try:
-        metrics = MetricsObserver(system) if system.analysis else None
-    except ValueError as exc:  # a start value the analysis reads, missing or garbled in a model description
-        raise ScenarioError(system.file, "$.analysis", f"the analysis cannot read what it needs: {exc}") from None
+    metrics = MetricsObserver(system) if system.declared else None
     table = None
     if metrics:
         watchers.append(metrics)
         if figures_on:
-            figure_recorder, table = table_recorder(system, figures.columns(
-                system.analysis, {f"{i}.{v.name}" for i, inst in system.instances.items() for v in inst.outputs()}))
+            figure_recorder, table = table_recorder(system, system.declared.report.figure_columns(
+                system.declared, {f"{i}.{v.name}" for i, inst in system.instances.items() for v in inst.outputs()}))
             watchers.append(figure_recorder)
     watchers += observers
     if not quiet:
@@ -226,10 +222,8 @@ def run_scenario(system: System, out: Path, figures_on: bool = True, quiet: bool
             result = _write_metrics(out, metrics)
             if table is not None:
                 t, data = table.table()
-                figures.write_figures(out, system.analysis, t, data, table.columns)
-                figures.write_energy_figure(out, *metrics.energy_table())
-                if metrics.contact:
-                    figures.write_contact_figure(out, system.analysis, metrics.contact, t, data, table.columns)
+                system.declared.report.write_figures(out, system.declared, t, data, table.columns,
+                                                     metrics.energy_table(), metrics.contacts)
             write_summary(out, result, stats.steps)
             if not quiet:
                 print_summary(result, stats.steps, stats.wall_time)
@@ -302,7 +296,7 @@ def _missing_as_null(value):
 
 def _write_metrics(out: Path, metrics: MetricsObserver) -> dict:
     """Write metrics.json (NaN as null) and energy.csv; returns the metrics."""
-    result = metrics.result()
+    result = metrics.report()
     write_atomically(out / "metrics.json", json.dumps(_missing_as_null(result), indent=2, allow_nan=False) + "\n")
     columns, rows = metrics.energy_table()
     text = io.StringIO()

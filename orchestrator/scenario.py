@@ -20,7 +20,7 @@ import zipfile
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Callable, Sequence
+from typing import Callable, Mapping, Sequence
 
 import jsonschema
 from fmpy import read_model_description
@@ -30,6 +30,9 @@ from teleopmodels.timebase import NotWholeTicks, nearest_tick, to_seconds, to_ti
 
 from . import archives, coupling as schemes, enumerations, isolation, model_description
 from . import writers
+from .analysis import teleoperation
+from .analysis.declarations import DeclarationError, Declarations, declare
+from .analysis.report import Report
 
 _SLICE = re.compile(r"^(?P<base>.*)\[(?P<a>\d+):(?P<b>\d+)\]$")
 
@@ -148,16 +151,15 @@ class System:
     #: Parameters declared once and bound to several instances (``shared`` of the
     #: scenario, as written; their values are already in the bound instances).
     shared: dict | None = None
+    #: What the metrics read: the analysis section's declarations (None without one).
+    declared: Declarations | None = None
     #: What a person may change in a live run (``live`` of the scenario): ``drag``
     #: and ``tunable`` (``instance.variable`` -> ``(least, most)``), checked here.
     live: dict | None = None
 
 
-#: The outputs the metrics read from each analysis role (a controller's adaptive
-#: estimates ``W_norm`` and ``omega_hat`` are read where it has them).
-_ANALYSIS_NEEDS = {"controller": ("e[1]", "e[2]", "tau[1]", "tau[2]"),
-                   "plant": ("q[1]", "q[2]", "dq[1]", "dq[2]"), "channel": ("delay",),
-                   "operator": ("F[1]", "F[2]"), "environment": ("F[1]", "F[2]")}
+#: The keys of an analysis section that declare (the rest are the preset's roles or shared).
+_DECLARED = ("tracking", "efforts", "states", "ports", "blocks", "contacts", "events", "late")
 
 
 def ticks(file: Path | str, path: str, seconds: float) -> int:
@@ -571,23 +573,9 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
     recording = Recording(tuple(patterns), tuple(recorded), interval, tuple(dict.fromkeys(rec.get("formats", ["csv"]))))
 
     analysis = doc.get("analysis")
-    if analysis:
-        roles = [(f"$.analysis.{side}.{role}", name) for side in ("master", "slave")
-                 for role, name in analysis[side].items()]
-        for role in ("operator", "environment"):
-            if role in analysis:
-                roles.append((f"$.analysis.{role}", analysis[role]))
-        for path, name in roles:
-            if name not in instances:
-                raise ScenarioError(file, path, f"unknown instance '{name}'")
-            role, variables = path.rsplit(".", 1)[1], instances[name].variables
-            missing = [v for v in _ANALYSIS_NEEDS[role] if v not in variables or variables[v].causality != "output"]
-            if role == "plant" and ("operator" in analysis or "environment" in analysis):
-                missing += [v for v in ("l1", "l2") if v not in variables]  # its tip, for the ports' energy
-            if missing:
-                raise ScenarioError(file, path, f"the analysis needs the {role} '{name}' to have "
-                                    f"{', '.join(missing)} (outputs; l1, l2 its link lengths)")
-    system = System(file, doc.get("description", ""), instances, connections, experiment, recording, analysis)
+    declared = _declarations(file, instances, analysis) if analysis else None
+    system = System(file, doc.get("description", ""), instances, connections, experiment, recording, analysis,
+                    declared=declared)
     if "inputs" in doc:
         system = dataclasses.replace(system, inputs=_recorded_inputs(file, system, doc["inputs"]))
     if "live" in doc:
@@ -595,6 +583,21 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
     if "shared" in doc:
         system = dataclasses.replace(system, shared=doc["shared"])
     return system
+
+
+def _declarations(file: Path, instances: Mapping[str, Instance], analysis: dict) -> Declarations:
+    """The analysis section as declarations: the teleoperation roles expanded by their
+    preset, or the declarations as written (:mod:`.analysis.declarations`)."""
+    try:
+        if teleoperation.is_preset(analysis):
+            written = [key for key in _DECLARED if key in analysis]
+            if written:
+                raise DeclarationError(f"$.analysis.{written[0]}", "the teleoperation roles (master, slave) "
+                                       "expand to their own declarations: write either, not both")
+            return teleoperation.declare(analysis, instances)
+        return declare(analysis, instances, Report())
+    except DeclarationError as exc:
+        raise ScenarioError(file, exc.path, exc.message) from None
 
 
 def _live(file: Path, system: System, live: dict) -> dict:

@@ -63,7 +63,7 @@ class Simulation:
         pace = pacing.asked(realtime, strict)
         self.system = _system(scenario, stop, step, parameters, record)
         recorder, self._table = table_recorder(self.system, self.system.recording.columns)
-        self._metrics = MetricsObserver(self.system) if self.system.analysis else None
+        self._metrics = MetricsObserver(self.system) if self.system.declared else None
         self._algorithm = MasterAlgorithm(self.system, [recorder, *([self._metrics] if self._metrics else [])],
                                           loop=loop, pace=pace)
         self._execution: Execution | None = None
@@ -192,7 +192,7 @@ class Simulation:
             # from a copy: the run's own metrics keep summing in their fixed blocks of rows
             snapshot = copy.deepcopy(self._metrics)
             snapshot.drain()
-            metrics = _missing_as_null(snapshot.result())
+            metrics = _missing_as_null(snapshot.report())
         return Result(t, list(names), data, {c.name: c.unit for c in columns(self.system, names)}, metrics,
                       provenance(self.system, ["Simulation"]), None)
 

@@ -45,7 +45,7 @@ from .files import locked
 from .algorithm import RunInterrupted
 from .scenario import ScenarioError, System, check_schema, from_document, read_json
 from .study_folder import DATASET
-from .tasks import SERIES, Task
+from .tasks import Task
 
 LOG = logging.getLogger("orchestrator")
 
@@ -254,13 +254,10 @@ def _seed_reaches(variant: sweep.Expanded, defaults: dict[str, dict]) -> bool:
 
 def _base_document(file: Path, study: dict, name: str, where: str) -> tuple[Path, dict]:
     """The path of the scenario ``name`` (relative to the study ``file``) and its document
-    with the study's ``recording`` and ``experiment`` entries applied; it must have an
-    analysis section."""
+    with the study's ``recording`` and ``experiment`` entries applied."""
     path = (file.parent / name).resolve()
     doc = read_json(path)
     check_schema(path, doc, "scenario.schema.json")
-    if "analysis" not in doc:
-        raise ScenarioError(file, where, f"{name} has no analysis section: a study compares metrics")
     if "recording" in study:
         doc["recording"] = {**doc.get("recording", {}), **study["recording"]}
     doc["experiment"].update(study.get("experiment", {}))
@@ -328,8 +325,9 @@ def pack(study: Study, variant: Variant, overrides: Mapping[str, Any], loop: str
     key = hashlib.sha256(json.dumps({"document": doc, "fmus": digests, "overrides": given, "code": code},
                                     sort_keys=True).encode()).hexdigest()
     origin = {"study": str(study.file), "variant": variant.name, "key": key, "code": code}
+    series = system.declared.report.series(system.declared) if system.declared else {}
     return Task(variant.name, doc, fmus, given, loop, origin, (variant.base or study.base).name, list(sys.argv),
-                attachments)
+                attachments, series)
 
 
 def _cached(out: Path, task: Task) -> VariantResult | None:
@@ -347,8 +345,7 @@ def _cached(out: Path, task: Task) -> VariantResult | None:
             return None
         metrics = json.loads((folder / "metrics.json").read_text())
         import pyarrow.parquet as pq
-        analysis = task.document["analysis"]
-        names = {f"{side}.{signal}[{j}]": f"{analysis[side]['controller']}.{signal}[{j}]" for side, signal, j in SERIES}
+        names = task.series
         table = pq.read_table(study_folder.part(out, task.name), columns=["time", *names.values()])
     except (OSError, ValueError, KeyError):  # missing, unreadable or incomplete: run it again
         return None

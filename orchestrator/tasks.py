@@ -29,13 +29,8 @@ import numpy as np
 
 from . import cache
 from .algorithm import RunInterrupted
-from .analysis.metrics import JOINTS, SIDES
 from .files import write_atomically
 from .scenario import from_document, with_overrides
-
-#: The signals a study's figures draw, per side (``master.e[1]`` ...).
-SERIES = [(side, signal, j) for side in SIDES for signal in ("e", "tau") for j in JOINTS]
-
 
 @dataclass
 class Task:
@@ -53,6 +48,9 @@ class Task:
     command: list = field(default_factory=list)
     #: Files the document names beside it (its recorded ``inputs``): name -> bytes.
     attachments: dict[str, bytes] = field(default_factory=dict)
+    #: The signals a study's figures overlay: name -> ``instance.variable`` (the
+    #: analysis report's :meth:`~.analysis.report.Report.series`).
+    series: dict[str, str] = field(default_factory=dict)
 
 
 @dataclass
@@ -146,12 +144,11 @@ def run_task(task: Task, fmus: Mapping[str, bytes] | None = None) -> TaskResult:
         for name, data in task.attachments.items():
             write_atomically(work / name, data)
         system = with_overrides(from_document(file, doc, lambda name: None), **task.overrides)
-        columns = [f"{system.analysis[side]['controller']}.{signal}[{j}]" for side, signal, j in SERIES]
-        recorder, table = table_recorder(system, columns)
+        recorder, table = table_recorder(system, list(task.series.values()))
         metrics, _ = run_scenario(system, work / "out", figures_on=False, quiet=True, observers=[recorder],
                                   origin=task.origin, loop=task.loop, command=task.command or None)
         t, data = table.table()
-        series = {"time": t, **{f"{side}.{signal}[{j}]": data[:, k] for k, (side, signal, j) in enumerate(SERIES)}}
+        series = {"time": t, **{name: data[:, k] for k, name in enumerate(task.series)}}
         return TaskResult(task.name, files_of(work / "out"), metrics, series)
     except RunInterrupted as exc:  # a signal: the caller decides whether the others go on
         return TaskResult(task.name, files_of(work / "out"), error=f"{type(exc).__name__}: {exc}",

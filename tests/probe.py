@@ -10,6 +10,8 @@ from xml.sax.saxutils import quoteattr
 from orchestrator.packaging import package_c
 
 SOURCE = Path(__file__).with_name("fmus") / "types_probe.c"
+#: The header of the FMI functions the test FMUs do not support, beside each source.
+UNSUPPORTED = "fmi2_unsupported.h"
 
 #: (name, type, value reference, causality, variability, initial, start) per variable.
 VARIABLES = [
@@ -78,16 +80,21 @@ def model_description(identifier: str, variable_step: bool = True, step_size: fl
   <ModelVariables>
 {chr(10).join(rows)}
   </ModelVariables>
-  <ModelStructure>
+{model_structure(unknowns, initial)}
+</fmiModelDescription>
+"""
+
+
+def model_structure(outputs: str, initial: str) -> str:
+    """The ModelStructure element of the ``<Unknown>`` lines of the outputs and the initial unknowns."""
+    return f"""  <ModelStructure>
     <Outputs>
-{unknowns}
+{outputs}
     </Outputs>
     <InitialUnknowns>
 {initial}
     </InitialUnknowns>
-  </ModelStructure>
-</fmiModelDescription>
-"""
+  </ModelStructure>"""
 
 
 def build_probe(folder: Path, identifier: str = "TypesProbe", **flags) -> Path:
@@ -96,6 +103,7 @@ def build_probe(folder: Path, identifier: str = "TypesProbe", **flags) -> Path:
     src = folder / f"src_{identifier}"
     src.mkdir(parents=True, exist_ok=True)
     shutil.copy(SOURCE, src / f"{identifier}.c")
+    shutil.copy(SOURCE.with_name(UNSUPPORTED), src / UNSUPPORTED)
     (src / f"{identifier}.xml").write_text(model_description(identifier, **flags))
     out = folder / f"{identifier}.fmu"
     package_c(src / f"{identifier}.c", out)

@@ -9,7 +9,8 @@ import pytest
 
 from conftest import SCENARIOS
 from orchestrator import build
-from orchestrator.analysis.contact import ContactMeter, OperatorMeter
+from orchestrator.analysis.contact import ContactMeter, PortWindows
+from orchestrator.analysis.declarations import planar_tip
 from orchestrator.runner import run_scenario
 from orchestrator.scenario import from_document
 
@@ -30,15 +31,15 @@ def _history():
     f_e = np.column_stack((np.zeros(len(k)), np.where(inside, 10.0, 0.0)))
     f_h = np.column_stack((np.zeros(len(k)), np.full(len(k), -12.0)))
     xm = np.column_stack((np.full(len(k), 0.5), y - 0.01))  # the master's tip 1 cm deeper
-    return t, qs, f_e, f_h, xm
+    return t, planar_tip((L1, L2), qs), f_e, f_h, xm
 
 
 @pytest.mark.parametrize("block", [4001, 1000, 37, 1])
 def test_the_contact_meter_finds_the_bounces_and_the_stable_contact(block):
-    meter = ContactMeter((0.0, -1.0), C, L1, L2, [(1.6, 2.9), (0.0, 4.0)])
-    t, qs, f_e, f_h, xm = _history()
+    meter = ContactMeter((0.0, -1.0), C, [(1.6, 2.9), (0.0, 4.0)])
+    t, xs, f_e, f_h, xm = _history()
     for a in range(0, len(t), block):
-        meter.add(t[a:a + block], qs[a:a + block], f_e[a:a + block], f_h[a:a + block], xm[a:a + block])
+        meter.add(t[a:a + block], xs[a:a + block], f_e[a:a + block], f_h[a:a + block], xm[a:a + block])
     r = meter.result()
     assert r["first_contact"] == 1.0 and r["stable_contact"] == 1.5
     assert r["time_to_stable_contact"] == pytest.approx(0.5)
@@ -55,32 +56,32 @@ def test_the_contact_meter_finds_the_bounces_and_the_stable_contact(block):
 
 
 @pytest.mark.parametrize("block", [2001, 300, 1])
-def test_the_operator_meter_is_the_time_average_of_the_push_and_the_travel(block):
+def test_the_port_windows_are_the_time_average_of_the_push_and_the_travel(block):
     # a push ramping to 3-4-5 N (|F| = 5 t) and a master moving 3-4-5 cm per second
     # from (0.5, 0.8) m: means over [0, 2] are 5 and 0.05 m, over [1, 2] 7.5 and 0.075
     t = np.arange(2001) / 1000.0
     f_h = np.column_stack((3.0 * t, -4.0 * t))
     xm = np.column_stack((0.5 + 0.03 * t, 0.8 - 0.04 * t))
-    meter = OperatorMeter([(0.0, 2.0), (1.0, 2.0), (3.0, 4.0)])
+    meter = PortWindows([(0.0, 2.0), (1.0, 2.0), (3.0, 4.0)])
     for a in range(0, len(t), block):
         meter.add(t[a:a + block], f_h[a:a + block], xm[a:a + block])
-    w = meter.result()["windows"]
-    assert w["0-2"]["mean_push"] == pytest.approx(5.0, rel=1e-12)
-    assert w["0-2"]["mean_master_travel"] == pytest.approx(0.05, rel=1e-12)
-    assert w["1-2"]["mean_push"] == pytest.approx(7.5, rel=1e-12)
-    assert w["1-2"]["mean_master_travel"] == pytest.approx(0.075, rel=1e-12)
-    assert np.isnan(w["3-4"]["mean_push"])  # no samples: written as null in metrics.json
+    w = meter.result()
+    assert w["0-2"]["mean_effort"] == pytest.approx(5.0, rel=1e-12)
+    assert w["0-2"]["mean_travel"] == pytest.approx(0.05, rel=1e-12)
+    assert w["1-2"]["mean_effort"] == pytest.approx(7.5, rel=1e-12)
+    assert w["1-2"]["mean_travel"] == pytest.approx(0.075, rel=1e-12)
+    assert np.isnan(w["3-4"]["mean_effort"])  # no samples: written as null in metrics.json
 
 
 def test_a_contact_too_short_and_still_going_at_the_end_is_neither_stable_nor_a_bounce():
-    meter = ContactMeter((0.0, -1.0), C, L1, L2, [])
-    t, qs, f_e, f_h, _ = _history()
+    meter = ContactMeter((0.0, -1.0), C, [])
+    t, xs, f_e, f_h, _ = _history()
     end = 3550  # inside the last contact, 50 ms into it; the stable one came before
-    meter.add(t[:end], qs[:end], f_e[:end], f_h[:end])
+    meter.add(t[:end], xs[:end], f_e[:end], f_h[:end])
     r = meter.result()
     assert r["bounces"] == 2 and r["contact_losses"] == 3 and r["stable_contact"] == 1.5
-    late = ContactMeter((0.0, -1.0), C, L1, L2, [])
-    late.add(t[1000:1050], qs[1000:1050], f_e[1000:1050], f_h[1000:1050])
+    late = ContactMeter((0.0, -1.0), C, [])
+    late.add(t[1000:1050], xs[1000:1050], f_e[1000:1050], f_h[1000:1050])
     assert late.result()["stable_contact"] is None and late.result()["bounces"] == 0
 
 

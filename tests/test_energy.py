@@ -10,7 +10,8 @@ import pytest
 
 from conftest import SCENARIOS
 from orchestrator import build
-from orchestrator.analysis.energy import Envelope, HeldWork, nominal_gravity, tip
+from orchestrator.analysis.declarations import planar_gravity, planar_tip
+from orchestrator.analysis.energy import Envelope, HeldWork
 from orchestrator.runner import run_scenario
 from orchestrator.scenario import from_document
 from teleopmodels.arm import gravity, kinetic_energy, potential_energy, tip_position, z_from_masses
@@ -29,12 +30,26 @@ def test_held_work_block_by_block_is_the_sum_over_steps():
     assert work.total == pytest.approx(expected[-1], rel=1e-12)
 
 
-def test_tip_and_nominal_gravity_are_the_arm_functions():
+def test_the_planar_tip_and_gravity_of_two_links_are_the_arm_functions():
     q = RNG.uniform(-3, 3, (50, 2))
     z = (2.5, 0.7, 0.8, 3.0, 0.8)
-    np.testing.assert_allclose(tip(0.87, 0.76, q), [tip_position(0.87, 0.76, *r) for r in q], rtol=0, atol=1e-14)
-    np.testing.assert_allclose(nominal_gravity(z, 9.8, q), [gravity(z, 9.8, *r) for r in q], rtol=0, atol=1e-13)
-    assert not nominal_gravity(None, 9.8, q).any()
+    np.testing.assert_allclose(planar_tip((0.87, 0.76), q), [tip_position(0.87, 0.76, *r) for r in q], rtol=0,
+                               atol=1e-14)
+    np.testing.assert_allclose(planar_gravity(z[3:], 9.8, q), [gravity(z, 9.8, *r) for r in q], rtol=0, atol=1e-13)
+
+
+def test_planar_gravity_is_the_gradient_of_the_chain_potential():
+    # V(q) = sum c_k g sin(q_1 + ... + q_k), by central differences, for three links
+    c, g = (1.7, 0.9, 0.35), 9.81
+    q = RNG.uniform(-3, 3, (20, 3))
+
+    def potential(q):
+        return sum(c[k] * g * np.sin(np.cumsum(q, axis=1)[:, k]) for k in range(3))
+
+    h = 1e-6
+    numeric = np.column_stack([(potential(q + h * np.eye(3)[i]) - potential(q - h * np.eye(3)[i])) / (2 * h)
+                               for i in range(3)])
+    np.testing.assert_allclose(planar_gravity(c, g, q), numeric, rtol=0, atol=1e-7)
 
 
 def test_an_envelope_keeps_each_buckets_range():

@@ -118,7 +118,6 @@ def test_an_ssp_time_that_is_no_finite_number_is_refused_naming_it(tmp_path, nam
 def test_a_start_value_the_analysis_reads_but_the_fmu_does_not_give_is_one_line(tmp_path, fmus):
     import re
 
-    from orchestrator.runner import run_scenario
     with zipfile.ZipFile(fmus["TwoLinkArm"]) as z:
         xml = z.read("modelDescription.xml").decode()
     # l1 as a calculated parameter: legal FMI without a start value, which the analysis needs for the arm's tip
@@ -132,8 +131,6 @@ def test_a_start_value_the_analysis_reads_but_the_fmu_does_not_give_is_one_line(
     doc = json.loads((SCENARIOS / "paper_1ms.json").read_text())
     doc["instances"]["master_plant"]["fmu"] = str(fmu)
     (tmp_path / "s.json").write_text(json.dumps(doc))
-    system = load_system(tmp_path / "s.json", stop=0.01)
-    with pytest.raises(ScenarioError) as err:
-        run_scenario(system, tmp_path / "out", figures_on=False, quiet=True)
+    with pytest.raises(ScenarioError) as err:  # refused as the scenario is read, before anything runs
+        load_system(tmp_path / "s.json", stop=0.01)
     assert err.value.path == "$.analysis" and "instance 'master_plant' has no start value for 'l1'" in err.value.message
-    assert not (tmp_path / "out" / "run.json").exists()  # refused before anything was written

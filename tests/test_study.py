@@ -186,14 +186,6 @@ def test_errors_in_a_variants_own_base_name_the_variant(tmp_path, fmus):
         if "base" in doc["variants"][name]:
             doc["variants"][name]["base"] = str(SCENARIOS / doc["variants"][name]["base"])
     doc["base"] = str(SCENARIOS / "paper.json")
-    no_analysis = json.loads((SCENARIOS / "paper_wave.json").read_text())
-    no_analysis.pop("analysis")
-    (tmp_path / "bare.json").write_text(json.dumps(no_analysis))
-    doc["variants"]["wave"]["base"] = str(tmp_path / "bare.json")
-    with pytest.raises(ScenarioError) as err:
-        load_study(_study(tmp_path, doc))
-    assert err.value.path == "$.variants.wave.base" and "no analysis section" in err.value.message
-    doc["variants"]["wave"]["base"] = str(SCENARIOS / "paper_wave.json")
     doc["variants"]["wave"]["instances"]["slave_ctrl"]["parameters"] = {"lam[1]": 1.0}
     with pytest.raises(ScenarioError) as err:
         load_study(_study(tmp_path, doc))

@@ -31,6 +31,13 @@ both joints together:
   normal, their ratio, the RMS of their difference and how deep the master's tip is
   past the wall's plane.
 
+A run whose analysis is declared (:mod:`.declarations`, not the teleoperation preset)
+gets, per declaration, the same statistics over its elements under keys
+``"<name>: <metric>"`` (``master: rms_error 0-30``, ``communication: E_obs_min``), and a
+run without an analysis section none; both get the run's ``status``, its
+communication points (``steps``) and the simulated time it reached (``time_reached``),
+from ``run.json`` (its wall time is left out: the table is the same bytes every time).
+
 A value a run does not have (a time never reached, a contact column of a run without
 a wall, an estimate of a controller without it, a window without samples) is missing:
 empty in ``comparison.csv``, ``null`` in ``comparison.parquet``, a dash in the tables
@@ -41,6 +48,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 from math import isfinite, sqrt
 from pathlib import Path
 from typing import Sequence
@@ -58,15 +66,64 @@ def _joints(metrics: dict) -> list[dict]:
     return [joint for side in metrics["sides"].values() for joint in side["joints"].values()]
 
 
-def row(metrics: dict) -> dict[str, float | None]:
+def _rms(values) -> float:
+    return sqrt(sum(v * v for v in values) / len(values))
+
+
+def _latest(times) -> float | None:
+    """The latest of times, None if one is never reached."""
+    return None if None in times else max(times)
+
+
+def declared_row(metrics: dict) -> dict[str, float | None]:
+    """The row of a run whose analysis is declared (see the module doc)."""
+    out: dict[str, float | None] = {}
+    for name, elements in metrics["tracking"].items():
+        els = list(elements.values())
+        for w in els[0]["rms_error"]:
+            out[f"{name}: rms_error {w}"] = _rms([e["rms_error"][w] for e in els])
+        for w in els[0]["peak_error"]:
+            out[f"{name}: peak_error {w}"] = max(e["peak_error"][w] for e in els)
+        for key in ("reaching_time", "settling_time", "settling_time_before_events"):
+            out[f"{name}: {key}"] = _latest([e[key] for e in els])
+        if metrics["quiet_windows"]:
+            w = "{:g}-{:g}".format(*metrics["quiet_windows"][-1])
+            if "rms_rate" in els[0]["quiet"][w]:
+                out[f"{name}: rms_rate {w}"] = _rms([e["quiet"][w]["rms_rate"] for e in els])
+            out[f"{name}: peak_to_peak {w}"] = max(e["quiet"][w]["peak_to_peak"] for e in els)
+    for name, elements in metrics["efforts"].items():
+        els = list(elements.values())
+        out[f"{name}: rms"] = _rms([e["rms"] for e in els])
+        out[f"{name}: peak"] = max(e["peak"] for e in els)
+        out[f"{name}: total_variation"] = sum(e["total_variation"] for e in els)
+    for name, state in metrics["states"].items():
+        out[f"{name}: final"], out[f"{name}: late_slope"] = state["final"], state["late_slope"]
+    for name, port in metrics["ports"].items():
+        out[f"{name}: work"] = port["work"]
+        for w, m in port.get("windows", {}).items():
+            out[f"{name}: mean_effort {w}"], out[f"{name}: mean_travel {w}"] = m["mean_effort"], m["mean_travel"]
+    for name, block in metrics["blocks"].items():
+        out[f"{name}: E_obs_min"], out[f"{name}: E_obs_final"] = block["min"], block["final"]
+    for name, contact in metrics["contacts"].items():
+        for key in ("first_contact", "time_to_stable_contact", "bounces", "contact_losses", "peak_contact_force",
+                    "peak_penetration"):
+            out[f"{name}: {key}"] = contact[key]
+        for w, m in contact["windows"].items():
+            out.update({f"{name}: {key} {w}": value for key, value in m.items()})
+    return {k: None if isinstance(v, float) and not isfinite(v) else v for k, v in out.items()}
+
+
+def row(metrics: dict | None) -> dict[str, float | None]:
     """The table's row of one run: column key -> value (see the module doc)."""
+    if metrics is None:
+        return {}
+    if "sides" not in metrics:
+        return declared_row(metrics)
     joints = _joints(metrics)
     t0, t1 = metrics["time_span"]
     windows = [f"{a:g}-{b:g}" for a, b in metrics["force_windows"]]
 
-    def rms(values):
-        return sqrt(sum(v * v for v in values) / len(values))
-
+    rms = _rms
     out: dict[str, float | None] = {}
     analysed = list(dict.fromkeys([f"{t0:g}-{t1:g}", *joints[0]["rms_error"], *windows]))
     for w in analysed:
@@ -145,11 +202,17 @@ _HEADINGS = {
     "ratio_": ("f_e / f_h {} s", "f_e/f_h {}", "1"),
     "ftrack_": ("RMS f_h - f_e {} s", "RMS f_h-f_e {}", "N"),
     "depth_": ("master's mean depth past the wall {} s", "master depth {}", "m"),
+    "status": ("status{}", "status{}", "-"),
+    "steps": ("communication points{}", "points{}", "1"),
+    "time_reached": ("simulated time reached{}", "reached{}", "s"),
 }
 
 
 def heading(key: str, short: bool = False) -> str:
-    """Column heading of a row key; ``short`` leaves the unit to the table's caption."""
+    """Column heading of a row key; ``short`` leaves the unit to the table's caption. A
+    declared analysis's key is its own heading (its units are the signals')."""
+    if ": " in key:
+        return key
     for prefix, (long_form, short_form, unit) in _HEADINGS.items():
         if key.startswith(prefix):
             arg = key[len(prefix):]
@@ -157,8 +220,10 @@ def heading(key: str, short: bool = False) -> str:
     raise KeyError(key)
 
 
-#: Row key prefixes of times, whose missing value is a time never reached.
+#: Row key prefixes of times, whose missing value is a time never reached (and the
+#: ends of a declared analysis's keys of times).
 _TIMES = ("reaching_", "settling_", "presettle_", "first_contact", "stable_after")
+_DECLARED_TIMES = ("_time", "_events", "first_contact", "time_to_stable_contact")
 
 
 def _cells(values: dict, keys: Sequence[str]) -> list[str]:
@@ -167,8 +232,9 @@ def _cells(values: dict, keys: Sequence[str]) -> list[str]:
     def cell(k: str) -> str:
         v = values.get(k)
         if v is None:
-            return "never" if k in values and k.startswith(_TIMES) else "-"
-        return f"{v:.4g}"
+            time = k.endswith(_DECLARED_TIMES) if ": " in k else k.startswith(_TIMES)
+            return "never" if k in values and time else "-"
+        return v if isinstance(v, str) else f"{v:.4g}"
     return [cell(k) for k in keys]
 
 
@@ -198,7 +264,8 @@ def write_table(out: Path, rows: Sequence[tuple[str, dict]], title: str) -> None
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(["controller"] + keys)
     for label, values in rows:
-        writer.writerow([label] + ["" if values.get(k) is None else repr(values[k]) for k in keys])
+        writer.writerow([label] + ["" if values.get(k) is None else values[k] if isinstance(values[k], str)
+                                   else repr(values[k]) for k in keys])
     write_atomically(out / "comparison.csv", buf.getvalue())
     body = [[label] + _cells(values, keys) for label, values in rows]
     table = tabulate(body, headers=["controller"] + [heading(k) for k in keys], tablefmt="github",
@@ -249,7 +316,7 @@ def write_metric_figure(path: Path, spec: dict, xs: dict[str, float], rows: dict
     """Every column of the comparison table against the variants' setting ``xs``, one
     panel a column (a column a variant lacks, or whose value is ``never``, is a gap)."""
     names = sorted(rows, key=lambda n: xs[n])
-    keys = columns([(n, rows[n]) for n in names])
+    keys = [k for k in columns([(n, rows[n]) for n in names]) if not any(isinstance(rows[n].get(k), str) for n in names)]
     cols = 4
     fig, axes = plt.subplots((len(keys) + cols - 1) // cols, cols, figsize=(13, 2.4 * ((len(keys) + cols - 1) // cols)),
                              squeeze=False)
@@ -293,6 +360,12 @@ def write_parquet(out: Path, labels: dict[str, str], swept: dict[str, dict], by_
         pq.write_table(pa.Table.from_pylist(records), tmp)
 
 
+def _run_status(folder: Path) -> dict:
+    """A run's status, communication points and simulated time reached (its run.json)."""
+    run = json.loads((folder / "run.json").read_text())
+    return {"status": run["status"], "steps": run["steps"], "time_reached": run["time_reached"]}
+
+
 def write_comparison(out: Path, title: str, labels: dict[str, str], figures: Sequence[dict],
                      results: dict, metric_figures: Sequence[tuple[dict, dict[str, float]]] = (),
                      swept: dict[str, dict] | None = None, design: seeds.Design | None = None,
@@ -305,7 +378,8 @@ def write_comparison(out: Path, title: str, labels: dict[str, str], figures: Seq
     the names of the figures left out."""
 
     ok = {name: r for name, r in results.items() if r.error is None}
-    by_name = {name: row(r.metrics) for name, r in ok.items()}
+    by_name = {name: row(r.metrics) if r.metrics is not None and "sides" in r.metrics
+               else {**_run_status(out / name), **row(r.metrics)} for name, r in ok.items()}
     rows = [(labels[name], values) for name, values in by_name.items()]
     if rows:
         write_table(out, rows, title)
@@ -320,7 +394,8 @@ def write_comparison(out: Path, title: str, labels: dict[str, str], figures: Seq
             write_metric_figure(out / spec["file"], spec, xs, by_name)
     skipped = []
     for spec in figures:
-        if not all(name in ok for name in spec["variants"]):
+        needs = [f"{spec['side']}.{spec.get('signal', 'e')}[1]"] if spec.get("signal") != "E_obs" else []
+        if not all(name in ok and all(n in ok[name].series for n in needs) for name in spec["variants"]):
             skipped.append(spec["file"])
         elif spec.get("signal") == "E_obs":
             write_energy_figure(out / spec["file"], spec, labels, {name: out / name for name in spec["variants"]})

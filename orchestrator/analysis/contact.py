@@ -1,8 +1,10 @@
 """Contact and transparency at a wall, at every communication point.
 
-The slave is *in contact* while its tip is inside the Environment's wall, penetration
-``p = n . x_s - c > 0`` (m; ``n`` the unit normal into the wall, ``x_s`` the slave tip
-from the Environment's own link lengths). Along the normal:
+A contact (:mod:`.declarations`) is a wall ``n . x >= c`` that a port's position meets
+under the port's effort (the environment's force on the slave tip). The slave is *in
+contact* while its tip is inside the wall, penetration ``p = n . x_s - c > 0`` (m; ``n``
+the unit normal into the wall, ``x_s`` where the wall sees the slave tip: the
+Environment's own link lengths in the teleoperation preset). Along the normal:
 
 * the contact force ``f_e = -F_e . n`` (N, >= 0: how hard the wall pushes back);
 * the operator's push ``f_h = F_h . n`` (N): the force the operator exerts on the master
@@ -16,10 +18,10 @@ from the Environment's own link lengths). Along the normal:
 A *stable contact* is the first contact that lasts :data:`STABLE` s or more; the
 contacts before it are *bounces*; a *contact loss* is every end of contact.
 
-Whatever the environment, wall or free space, :class:`OperatorMeter` measures per
-analysis window what the operator does: the mean magnitude of its force on the master
-tip ``|F_h|`` (N) and how far the master tip is from where it started, ``|x_m -
-x_m(0)|`` (m). Compared across environments (free space, floors at other depths) they
+Whatever the environment, wall or free space, :class:`PortWindows` measures per
+analysis window what goes through a port: the mean magnitude of its effort (the
+operator's force on the master tip ``|F_h|``, N) and how far its position is from where
+it started (``|x_m - x_m(0)|``, m). Compared across environments (free space, floors at other depths) they
 show whether the operator feels the environment: a transparent teleoperator makes the
 operator push harder where the slave meets a wall, one that rejects the operator's
 force as a disturbance does not.
@@ -31,7 +33,6 @@ from math import nan, sqrt
 import numpy as np
 
 from .accumulators import WindowIntegral
-from .energy import tip
 
 #: Seconds a contact must last to count as stable.
 STABLE = 0.5
@@ -43,13 +44,11 @@ _AVERAGES = ("operator_force", "contact_force", "force_tracking_error_sq", "pene
 class ContactMeter:
     """Contact statistics of one run over the whole of it and over ``windows``."""
 
-    def __init__(self, normal: tuple[float, float], offset: float, l1: float, l2: float,
-                 windows: list[tuple[float, float]]) -> None:
-        """The wall ``n . x >= offset``, the slave's link lengths (the Environment's) and
-        the analysis windows."""
-        norm = sqrt(normal[0] ** 2 + normal[1] ** 2)
-        self.n = np.array([normal[0] / norm, normal[1] / norm])
-        self.c, self.l1, self.l2 = offset, l1, l2
+    def __init__(self, normal: tuple[float, ...], offset: float, windows: list[tuple[float, float]]) -> None:
+        """The wall ``n . x >= offset`` and the analysis windows."""
+        norm = sqrt(sum(v ** 2 for v in normal))
+        self.n = np.array([v / norm for v in normal])
+        self.c = offset
         self.first: float | None = None
         self.stable: float | None = None
         self.bounces = 0
@@ -60,17 +59,17 @@ class ContactMeter:
         self._in = False
         self._windows = {w: {name: WindowIntegral(*w) for name in _AVERAGES} for w in windows}
 
-    def normal(self, qs: np.ndarray, f_e: np.ndarray, f_h: np.ndarray | None) -> tuple[np.ndarray, ...]:
+    def normal(self, xs: np.ndarray, f_e: np.ndarray, f_h: np.ndarray | None) -> tuple[np.ndarray, ...]:
         """Penetration ``p`` (m), contact force ``f_e`` and operator push ``f_h`` (N) along
-        the normal, from rows of the slave's joint positions and the two tip forces."""
-        fh = f_h @ self.n if f_h is not None else np.zeros(len(qs))
-        return tip(self.l1, self.l2, qs) @ self.n - self.c, -(f_e @ self.n), fh
+        the normal, from rows of the slave's tip positions and the two tip forces."""
+        fh = f_h @ self.n if f_h is not None else np.zeros(len(xs))
+        return xs @ self.n - self.c, -(f_e @ self.n), fh
 
-    def add(self, t: np.ndarray, qs: np.ndarray, f_e: np.ndarray, f_h: np.ndarray | None,
+    def add(self, t: np.ndarray, xs: np.ndarray, f_e: np.ndarray, f_h: np.ndarray | None,
             xm: np.ndarray | None = None) -> None:
-        """Rows of one block: the slave's joint positions, the environment's and the
+        """Rows of one block: the slave's tip positions, the environment's and the
         operator's tip forces, the master's tip positions (None: the depth is 0)."""
-        pen, fe, fh = self.normal(qs, f_e, f_h)
+        pen, fe, fh = self.normal(xs, f_e, f_h)
         depth = xm @ self.n - self.c if xm is not None else np.zeros(len(t))
         inside = pen > 0.0
         if inside.any():
@@ -123,25 +122,29 @@ class ContactMeter:
                 "windows": windows}
 
 
-class OperatorMeter:
-    """The operator's push and the master tip's travel over each analysis window."""
+def magnitude(rows: np.ndarray) -> np.ndarray:
+    """The Euclidean norm of each row."""
+    return np.hypot(rows[:, 0], rows[:, 1]) if rows.shape[1] == 2 else np.sqrt(np.einsum("ij,ij->i", rows, rows))
+
+
+class PortWindows:
+    """A port's mean effort magnitude and its position's mean distance from its start,
+    over each analysis window."""
 
     def __init__(self, windows: list[tuple[float, float]]) -> None:
         self._start: np.ndarray | None = None
         self._windows = {w: (WindowIntegral(*w), WindowIntegral(*w)) for w in windows}
 
-    def add(self, t: np.ndarray, f_h: np.ndarray, xm: np.ndarray) -> None:
-        """Rows of one block: the operator's tip force (N) and the master's tip (m)."""
+    def add(self, t: np.ndarray, effort: np.ndarray, position: np.ndarray) -> None:
+        """Rows of one block: the port's effort and position."""
         if self._start is None:
-            self._start = xm[0].copy()
-        push = np.hypot(f_h[:, 0], f_h[:, 1])
-        travel = np.hypot(xm[:, 0] - self._start[0], xm[:, 1] - self._start[1])
+            self._start = position[0].copy()
+        push, travel = magnitude(effort), magnitude(position - self._start)
         for force, distance in self._windows.values():
             force.add(t, push)
             distance.add(t, travel)
 
     def result(self) -> dict:
-        """metrics.json's ``operator`` section: per window ``mean_push`` (N) and
-        ``mean_master_travel`` (m)."""
-        return {"windows": {f"{a:g}-{b:g}": {"mean_push": force.mean(), "mean_master_travel": distance.mean()}
-                            for (a, b), (force, distance) in self._windows.items()}}
+        """Per window ``"a-b"``: ``mean_effort`` and ``mean_travel``."""
+        return {f"{a:g}-{b:g}": {"mean_effort": force.mean(), "mean_travel": distance.mean()}
+                for (a, b), (force, distance) in self._windows.items()}

@@ -96,7 +96,8 @@ def convergence_table(rows: Mapping[str, dict], settings: Mapping[str, float],
     {column: record with its "values"}}`` from the coarsest setting to the finest."""
     names = sorted(rows, key=lambda n: -settings[n])
     h = [settings[n] for n in names]
-    columns = list(dict.fromkeys(k for n in names for k in rows[n]))
+    columns = [k for k in dict.fromkeys(k for n in names for k in rows[n])
+               if not any(isinstance(rows[n].get(k), str) for n in names)]  # a run's status converges to nothing
     out = {}
     for column in columns:
         x = [rows[n].get(column) for n in names]

@@ -1,52 +1,35 @@
-"""Energy through the ports of a teleoperator, and the passivity observer of its
-communication block, at every communication point.
+"""Energy through the declared ports of a system, and the passivity observer of each
+declared block, at every communication point.
 
 Every effort a run exchanges is held over a communication step (inputs set at
 ``t_k`` hold until ``t_{k+1}``), so the work of a held effort ``f_k`` on a position ``x``
 over a step is exactly ``f_k . (x_{k+1} - x_k)``: these energies carry no integration
-error. Ports, with the power counted into what follows the arrow:
+error. A port's work is counted into what its effort acts on (an operator's force on
+the master tip, an environment's on the slave tip, a controller's torque on its arm).
 
-* operator -> master: the operator's force on the master tip ``F_h . x_m'`` (``x_m`` from
-  the master plant's joint positions and link lengths);
-* environment -> slave: ``F_e . x_s'``, negative while the slave pushes into a wall;
-* controller -> arm, each side: ``tau . q'``.
+A *block* (:mod:`.declarations`) is a set of ports whose efforts act from the block on
+what it drives: a teleoperator's communication block acts through both controllers on
+both arms. Its time-domain passivity observer (Hannaford and Ryu 2002) is the energy
+that has flowed into it,
 
-The *communication block* is the two-port between the arms: both controllers and
-both channels. Its time-domain passivity observer (Hannaford and Ryu 2002) is the
-energy that has flowed into it from the arms,
+    E_obs(t) = - sum over its ports of  integral_0^t (f - grad V(q)) . q' dt   (J),
 
-    E_obs(t) = - sum over sides of  integral_0^t (tau - G0(q)) . q' dt   (J),
-
-negative when the block has generated energy (it is *active*). ``G0`` is the side's
-controller's own gravity compensation (its ``z_nom[1..5]`` and ``g``), counted with the
-arm as the conservative field of the nominal model that it is: otherwise an arm that is
+negative when the block has generated energy (it is *active*). ``grad V`` is an
+optional conservative field of a port (a controller's own gravity compensation),
+counted with the arm as the conservative field that it is: otherwise an arm that is
 raised would look as if the network had spent energy, and one that sags as if it had
-absorbed some. A controller without those parameters is taken to compensate nothing.
+absorbed some.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import Mapping
 
 import numpy as np
 
-from teleopmodels.arm import Z
+from .declarations import BlockPort, Port
 
 #: Buckets of the run's time span in which each energy's range is kept for the figures.
 BUCKETS = 1000
-
-
-def tip(l1: float, l2: float, q: np.ndarray) -> np.ndarray:
-    """Tip positions (m), rows of ``(x, y)``, of the joint positions ``q`` (rows of ``(q1, q2)``)."""
-    q1, q12 = q[:, 0], q[:, 0] + q[:, 1]
-    return np.column_stack((l1 * np.cos(q1) + l2 * np.cos(q12), l1 * np.sin(q1) + l2 * np.sin(q12)))
-
-
-def nominal_gravity(z: Z | None, g: float, q: np.ndarray) -> np.ndarray:
-    """``G0(q)`` (N m), rows, of the nominal model ``z`` (zero when ``z`` is None)."""
-    if z is None:
-        return np.zeros_like(q)
-    g12 = z[4] * g * np.cos(q[:, 0] + q[:, 1])
-    return np.column_stack((z[3] * g * np.cos(q[:, 0]) + g12, g12))
 
 
 class HeldWork:
@@ -93,68 +76,53 @@ class Envelope:
         return t[seen], self.low[seen], self.high[seen]
 
 
-@dataclass(frozen=True)
-class GravityModel:
-    """A side's controller's nominal gravity model (``z_nom``, ``g``; ``z_nom`` None: none)."""
-
-    z_nom: Z | None
-    g: float
-
-
-#: The energies kept over time, in the order of energy.csv's columns.
-SERIES = ("E_obs", "operator", "environment", "master_controller", "slave_controller")
-
-
 class EnergyMeter:
-    """Port energies and the block's passivity observer of one run, block by block."""
+    """The work through every port and the passivity observer of every block, block
+    of rows by block of rows. :meth:`table` keeps each energy's range over time under
+    the name ``E_obs.<block>`` or ``<port>``."""
 
-    def __init__(self, master: GravityModel, slave: GravityModel, start: float, stop: float,
-                 operator: bool, environment: bool) -> None:
-        self.master, self.slave = master, slave
-        self.operator, self.environment = operator, environment
-        self._work = {name: HeldWork() for name in SERIES[1:] + ("master_coupling", "slave_coupling")}
-        self._envelopes = {name: Envelope(start, stop) for name in SERIES}
-        self.obs_min, self.obs_min_time, self.obs = 0.0, start, 0.0
+    def __init__(self, ports: Mapping[str, Port], blocks: Mapping[str, tuple[BlockPort, ...]],
+                 start: float, stop: float) -> None:
+        self._blocks = blocks
+        self._work = {name: HeldWork() for name in ports}
+        self._coupling = {(name, m.port): HeldWork() for name, members in blocks.items() for m in members}
+        self._envelopes = {**{f"E_obs.{name}": Envelope(start, stop) for name in blocks},
+                           **{name: Envelope(start, stop) for name in ports}}
+        #: Per block: its least value, when, and its last value.
+        self._obs = {name: [0.0, start, 0.0] for name in blocks}
 
-    def add(self, t: np.ndarray, qm: np.ndarray, qs: np.ndarray, tau_m: np.ndarray, tau_s: np.ndarray,
-            f_h: np.ndarray | None, xm: np.ndarray | None, f_e: np.ndarray | None, xs: np.ndarray | None) -> None:
-        """Rows of one block (rows of two): joint positions and controller torques of
-        both sides, the operator's force and the master's tip, the environment's force and
-        the slave's tip (None where there is no such port)."""
-        w = self._work
-        cum = {"master_controller": w["master_controller"].add(tau_m, qm),
-               "slave_controller": w["slave_controller"].add(tau_s, qs)}
-        coupling_m = w["master_coupling"].add(tau_m - nominal_gravity(self.master.z_nom, self.master.g, qm), qm)
-        coupling_s = w["slave_coupling"].add(tau_s - nominal_gravity(self.slave.z_nom, self.slave.g, qs), qs)
-        cum["E_obs"] = obs = 0.0 - (coupling_m + coupling_s)  # 0.0 - : no negative zero
-        zero = np.zeros(len(t))
-        cum["operator"] = w["operator"].add(f_h, xm) if f_h is not None else zero
-        cum["environment"] = w["environment"].add(f_e, xs) if f_e is not None else zero
-        for name, series in cum.items():
-            self._envelopes[name].add(t, series)
-        k = int(np.argmin(obs))
-        if obs[k] < self.obs_min:
-            self.obs_min, self.obs_min_time = float(obs[k]), float(t[k])
-        self.obs = float(obs[-1])
+    def add(self, t: np.ndarray, efforts: Mapping[str, np.ndarray], positions: Mapping[str, np.ndarray]) -> None:
+        """Rows of one block: each port's effort and position (rows of its elements)."""
+        for name, work in self._work.items():
+            self._envelopes[name].add(t, work.add(efforts[name], positions[name]))
+        for name, members in self._blocks.items():
+            total = None
+            for m in members:
+                f, q = efforts[m.port], positions[m.port]
+                cum = self._coupling[(name, m.port)].add(f - m.field.gradient(q) if m.field else f, q)
+                total = cum if total is None else total + cum
+            obs = 0.0 - total  # 0.0 - : no negative zero
+            self._envelopes[f"E_obs.{name}"].add(t, obs)
+            k = int(np.argmin(obs))
+            state = self._obs[name]
+            if obs[k] < state[0]:
+                state[0], state[1] = float(obs[k]), float(t[k])
+            state[2] = float(obs[-1])
 
     def result(self) -> dict:
-        """metrics.json's ``energy`` section (J; see the README)."""
-        w = self._work
-        return {
-            "operator": w["operator"].total if self.operator else None,
-            "environment": w["environment"].total if self.environment else None,
-            "controllers": {"master": w["master_controller"].total, "slave": w["slave_controller"].total},
-            "block": {"final": self.obs, "min": self.obs_min, "min_time": self.obs_min_time,
-                      "generated": max(0.0, -self.obs_min),
-                      "gravity_compensation": {"master": self.master.z_nom is not None,
-                                               "slave": self.slave.z_nom is not None}},
-        }
+        """The ``ports`` (J of work) and ``blocks`` (``final``, ``min``, ``min_time``,
+        ``generated``, ``fields``) entries of the declared metrics."""
+        return {"ports": {name: {"work": w.total} for name, w in self._work.items()},
+                "blocks": {name: {"final": final, "min": low, "min_time": when, "generated": max(0.0, -low),
+                                  "fields": {m.port: m.field is not None for m in self._blocks[name]}}
+                           for name, (low, when, final) in self._obs.items()}}
 
     def table(self) -> tuple[list[str], np.ndarray]:
-        """energy.csv: per bucket, its centre and the low and high of every series."""
-        t = self._envelopes["E_obs"].arrays()[0]
+        """energy.csv: per bucket, its centre and the low and high of every energy."""
+        names = list(self._envelopes)
+        t = self._envelopes[names[0]].arrays()[0] if names else np.empty(0)
         cols, data = ["time"], [t]
-        for name in SERIES:
+        for name in names:
             _, low, high = self._envelopes[name].arrays()
             cols += [f"{name}_min", f"{name}_max"]
             data += [low, high]

@@ -1,5 +1,6 @@
-"""PNG figures of a teleoperation run, one per figure 2-9 of the paper, drawn from
-the recorded rows of the outputs :func:`columns` names."""
+"""PNG figures of a run, drawn from the recorded rows: panels of any signals and the
+energies' bands (any declared analysis), and the teleoperation preset's figures, one per
+figure 2-9 of the paper, of the outputs :func:`columns` names."""
 from __future__ import annotations
 
 import io
@@ -21,6 +22,40 @@ def save_png(fig, path: Path) -> None:
     fig.savefig(buf, format="png", dpi=110, metadata={"Software": None})
     plt.close(fig)
     write_atomically(path, buf.getvalue())
+
+
+def panels(path: Path, title: str, t: np.ndarray, curves: Sequence[Sequence[tuple[np.ndarray, str]]],
+           ylabel: str) -> Path:
+    """One panel per entry of ``curves`` (its ``(values, label)`` pairs) against ``t`` (s)."""
+    fig, axes = plt.subplots(len(curves), 1, figsize=(7.5, 2.6 + 1.7 * len(curves)), sharex=True, squeeze=False)
+    for ax, panel in zip(axes[:, 0], curves):
+        for y, label in panel:
+            ax.plot(t, y, label=label, lw=1.0)
+        ax.set_ylabel(ylabel)
+    axes[-1, 0].set_xlabel("time (s)")
+    axes[0, 0].set_title(title)
+    return _finish(fig, axes[:, 0], path)
+
+
+def write_energy_bands(path: Path, columns: Sequence[str], data: np.ndarray) -> Path:
+    """The energies of energy.csv's table: every port's work (the top of its bucket)
+    and every block's passivity observer (its range in each bucket, shaded)."""
+    col = {c: i for i, c in enumerate(columns)}
+    names = [c[:-4] for c in columns if c.endswith("_max")]
+    t = data[:, col["time"]]
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.5, 6.0), sharex=True)
+    for name in (n for n in names if not n.startswith("E_obs")):
+        top.plot(t, data[:, col[f"{name}_max"]], lw=1.0, label=name)
+    top.set_ylabel("work through the port (J)")
+    for k, name in enumerate(n for n in names if n.startswith("E_obs")):
+        low, high = data[:, col[f"{name}_min"]], data[:, col[f"{name}_max"]]
+        bottom.fill_between(t, low, high, color=f"C{k}", alpha=0.5, lw=0.0)
+        bottom.plot(t, high, color=f"C{k}", lw=0.8, label=name)
+    bottom.axhline(0.0, color="k", lw=0.6)
+    bottom.set_ylabel("$E_{obs}$ (J)")
+    bottom.set_xlabel("time (s)")
+    bottom.set_title("Passivity observers (negative: the block has generated energy)")
+    return _finish(fig, (top, bottom), path)
 
 
 def columns(analysis: dict, outputs: Collection[str]) -> list[str]:
@@ -115,17 +150,19 @@ def write_energy_figure(out: Path, columns: Sequence[str], data: np.ndarray) -> 
     return _finish(fig, (top, bottom), out / "fig_energy.png")
 
 
-def write_contact_figure(out: Path, analysis: dict, meter, t: np.ndarray, data: np.ndarray,
+def write_contact_figure(out: Path, analysis: dict, meter, where, t: np.ndarray, data: np.ndarray,
                          columns: Sequence[str]) -> Path:
     """fig_contact.png: the forces along the wall normal and the penetration, from the
-    recorded rows; ``meter`` (a :class:`~.contact.ContactMeter`) gives the wall."""
+    recorded rows; ``meter`` (a :class:`~.contact.ContactMeter`) gives the wall,
+    ``where`` (a :class:`~.declarations.Position`) the slave tip it sees."""
     col = {c: i for i, c in enumerate(columns)}
 
     def pair(inst: str, name: str) -> np.ndarray:
         return data[:, [col[f"{inst}.{name}[{j}]"] for j in (1, 2)]]
 
     f_h = pair(analysis["operator"], "F") if analysis.get("operator") else None
-    pen, f_e, f_h = meter.normal(pair(analysis["slave"]["plant"], "q"), pair(analysis["environment"], "F"), f_h)
+    xs = where.of(data[:, [col[s] for s in where.signals]])
+    pen, f_e, f_h = meter.normal(xs, pair(analysis["environment"], "F"), f_h)
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.5, 5.5), sharex=True)
     top.plot(t, f_h, lw=1.0, label="operator's push $f_h$")
     top.plot(t, np.where(pen > 0.0, f_e, 0.0), lw=1.0, label="contact force $f_e$")

@@ -105,7 +105,9 @@ def summary(values: Sequence[float | None]) -> dict[str, float | int | None]:
 
 
 def _columns(rows: Mapping[str, dict], names: Sequence[str]) -> list[str]:
-    return list(dict.fromkeys(k for n in names for k in rows[n]))
+    """The number columns of the rows ``names`` (a run's status is no statistic)."""
+    return [k for k in dict.fromkeys(k for n in names for k in rows[n])
+            if not any(isinstance(rows[n].get(k), str) for n in names)]
 
 
 def table(rows: Mapping[str, dict], groups: Sequence[Condition]) -> list[dict]:

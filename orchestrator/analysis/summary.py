@@ -32,6 +32,8 @@ def print_summary(metrics: dict, steps: int, wall_time: float | None, console: C
     with its step count and wall time (s; None: left out, for a file that two runs of
     one scenario write alike)."""
     console = console or console_for_output()
+    if "sides" not in metrics:
+        return _print_declared(metrics, steps, wall_time, console)
     windows = [f"{a:g}-{b:g}" for a, b in metrics["force_windows"]]
     t0, t1 = metrics["time_span"]
     wall = "" if wall_time is None else f", {wall_time:.2f} s wall"
@@ -83,6 +85,30 @@ def print_summary(metrics: dict, steps: int, wall_time: float | None, console: C
             console.print(f"  {w} s: operator's push {m['mean_operator_force']:.4g} N, contact force "
                           f"{m['mean_contact_force']:.4g} N, RMS difference {m['rms_force_tracking_error']:.4g} N, "
                           f"master {100 * m['mean_master_depth']:.3g} cm past the wall")
+
+
+def _print_declared(metrics: dict, steps: int, wall_time: float | None, console: Console) -> None:
+    """The summary of a declared analysis: a row per tracked element and per effort,
+    the ports' work and the blocks' observers."""
+    t0, t1 = metrics["time_span"]
+    wall = "" if wall_time is None else f", {wall_time:.2f} s wall"
+    table = Table(title=f"Tracking over {t0:g}-{t1:g} s ({steps} steps{wall})")
+    for heading in ("declaration / element", "RMS error", "settles after (s)"):
+        table.add_column(heading, justify="left" if heading.startswith("decl") else "right", overflow="fold")
+    span = f"{t0:g}-{t1:g}"
+    for name, elements in metrics["tracking"].items():
+        for k, m in elements.items():
+            settled = m["settling_time"]
+            table.add_row(f"{name} {k}", f"{m['rms_error'][span]:.4g}", "never" if settled is None else f"{settled:.3f}")
+    console.print(table)
+    for name, elements in metrics["efforts"].items():
+        console.print(f"effort {name}: RMS " + ", ".join(f"{m['rms']:.4g}" for m in elements.values()))
+    if metrics["ports"]:
+        console.print("work through the ports (J): " + ", ".join(f"{name} {p['work']:.4g}"
+                                                                 for name, p in metrics["ports"].items()))
+    for name, b in metrics["blocks"].items():
+        console.print(f"passivity observer of {name}: least {b['min']:.4g} at {b['min_time']:.4g} s, final "
+                      f"{b['final']:.4g}" + (" (active: it generated energy)" if b["min"] < -ROUNDING else " (passive)"))
 
 
 def write_summary(out: Path, metrics: dict, steps: int) -> None:
