@@ -30,6 +30,8 @@ SOURCES = Path(find_spec("teleop_fmus").origin).parent
 #: Model name (the FMU's modelIdentifier) -> FMU script in fmus/.
 MODELS = {
     "TwoLinkArm": "fmu_two_link_arm.py",
+    "ThreeLinkArm": "fmu_three_link_arm.py",
+    "ThreeJointPdController": "fmu_three_joint_pd_controller.py",
     "DelayChannel": "fmu_delay_channel.py",
     "NtsmController": "fmu_ntsm_controller.py",
     "Ntsm1Controller": "fmu_ntsm1_controller.py",

@@ -14,6 +14,7 @@ received. Neither law uses the received acceleration nor the delay's derivatives
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Sequence
 
 from .arm import Vec2, Z, gravity
 
@@ -29,13 +30,19 @@ class PdGains:
     g: float = 9.8
 
 
+def joint_pd(k: Sequence[float], d: Sequence[float], b: Sequence[float], g0: Sequence[float],
+             q: Sequence[float], dq: Sequence[float], qr: Sequence[float],
+             dqr: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """PD+damping for any number of joints, ``(tau, e)``: ``tau = G0 - K e - D (q' - qr') - B q'``
+    (N m; ``G0`` the gravity compensation at ``q``), ``e = q - qr`` (rad)."""
+    e = tuple(x - xr for x, xr in zip(q, qr))
+    tau = tuple(g - kj * ej - dj * (v - vr) - bj * v for g, kj, ej, dj, v, vr, bj in zip(g0, k, e, d, dq, dqr, b))
+    return tau, e
+
+
 def pd_law(k: PdGains, q: Vec2, dq: Vec2, qr: Vec2, dqr: Vec2) -> tuple[Vec2, Vec2]:
     """``(tau, e)``: ``tau = G0(q) - K (q - qr) - D (q' - qr') - B q'`` (N m), ``e = q - qr`` (rad)."""
-    g1, g2 = gravity(k.z_nom, k.g, q[0], q[1])
-    e1, e2 = q[0] - qr[0], q[1] - qr[1]
-    t1 = g1 - k.K[0] * e1 - k.D[0] * (dq[0] - dqr[0]) - k.B[0] * dq[0]
-    t2 = g2 - k.K[1] * e2 - k.D[1] * (dq[1] - dqr[1]) - k.B[1] * dq[1]
-    return (t1, t2), (e1, e2)
+    return joint_pd(k.K, k.D, k.B, gravity(k.z_nom, k.g, q[0], q[1]), q, dq, qr, dqr)
 
 
 def p_damping_stable(K_m: float, B_m: float, D_m: float, K_s: float, B_s: float, D_s: float) -> bool:

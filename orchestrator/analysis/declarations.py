@@ -2,8 +2,9 @@
 variables: the signals the metrics read, with any number of elements.
 
 A *signal* is ``"instance.variable"``; ``"instance.name[*]"`` stands for
-``name[1]``, ``name[2]``, ... as far as the instance has them (a vector of any length);
-a list of such strings is their concatenation. A *value* (a link length, a gravity
+``name[1]``, ``name[2]``, ... as far as the instance has them (a vector of any length),
+``"instance.name[a:b]"`` for ``name[a]`` to ``name[b]``; a list of such strings is their
+concatenation. A *value* (a link length, a gravity
 coefficient) is a number or the start value of ``"instance.variable"``.
 
 The declarations, each a JSON object keyed by the name ``metrics.json`` uses for it
@@ -38,6 +39,8 @@ import numpy as np
 
 #: ``name[*]``: every element of a vector.
 _VECTOR = re.compile(r"^(?P<instance>[^.]+)\.(?P<name>.+)\[\*\]$")
+#: ``name[a:b]``: the elements ``a`` to ``b``, as in a connection.
+_SLICE = re.compile(r"^(?P<instance>[^.]+)\.(?P<name>.+)\[(?P<a>\d+):(?P<b>\d+)\]$")
 
 
 class DeclarationError(Exception):
@@ -188,7 +191,14 @@ class Reader:
         if isinstance(spec, list):
             return tuple(s for k, item in enumerate(spec) for s in self.signals(f"{path}[{k}]", item))
         vector = _VECTOR.match(spec) if isinstance(spec, str) else None
-        if vector:
+        part = _SLICE.match(spec) if isinstance(spec, str) else None
+        if part:
+            inst, name = self._split(path, spec)[0], part["name"]
+            a, b = int(part["a"]), int(part["b"])
+            if not 1 <= a <= b:
+                raise DeclarationError(path, f"'{spec}': elements from {a} to {b}")
+            names = [f"{name}[{k}]" for k in range(a, b + 1)]
+        elif vector:
             inst, name = vector["instance"], vector["name"]
             if inst not in self.instances:
                 raise DeclarationError(path, f"unknown instance '{inst}'")

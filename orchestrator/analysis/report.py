@@ -54,7 +54,7 @@ class Report:
             errors = [data[:, col[e]] for e in tr.error] if tr.error else \
                 [data[:, col[f]] - data[:, col[r]] for f, r in zip(tr.follower, tr.reference)]
             panels(out / f"fig_tracking_{name}.png", f"Tracking error, {name}", t,
-                   [[(e, f"element {k + 1}")] for k, e in enumerate(errors)], "error")
+                   [[(e, f"error of {f}")] for e, f in zip(errors, tr.follower)], "error")
         for name, signals in declared.efforts.items():
             panels(out / f"fig_effort_{name}.png", f"Effort, {name}", t,
                    [[(data[:, col[s]], s)] for s in signals], "effort")
