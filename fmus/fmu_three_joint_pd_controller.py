@@ -32,8 +32,10 @@ class ThreeJointPdController(FmuFace):
         for name, unit, what in (("tau", "N.m", "control torque"), ("e", "rad", "synchronization error q - qr")):
             for i in range(1, N + 1):
                 self.output(f"{name}[{i}]", unit, f"{what}, joint {i}")
-        self._read = {name: self.vector_reader(name, N) for name in ("q", "dq", "qr", "dqr")}
-        self._write = {name: self.vector_writer(name, N) for name in ("tau", "e")}
+        # fast accessors, each an attribute of its own (the FMU state leaves functions out)
+        self._read_q, self._read_dq, self._read_qr, self._read_dqr = (self.vector_reader(n, N)
+                                                                      for n in ("q", "dq", "qr", "dqr"))
+        self._write_tau, self._write_e = self.vector_writer("tau", N), self.vector_writer("e", N)
 
     def initialize(self) -> None:
         v = self.vector
@@ -45,11 +47,11 @@ class ThreeJointPdController(FmuFace):
         self._evaluate()
 
     def _evaluate(self) -> None:
-        q = self._read["q"]()
-        tau, e = joint_pd(*self._gains, gravity(self._c, self.g, q), q, self._read["dq"](), self._read["qr"](),
-                          self._read["dqr"]())
-        self._write["tau"](tau)
-        self._write["e"](e)
+        q = self._read_q()
+        tau, e = joint_pd(*self._gains, gravity(self._c, self.g, q), q, self._read_dq(), self._read_qr(),
+                          self._read_dqr())
+        self._write_tau(tau)
+        self._write_e(e)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         self._evaluate()  # from the inputs set for the step's end (FEEDTHROUGH)

@@ -38,10 +38,10 @@ class ThreeLinkArm(FmuFace):
                 self.output(f"{name}[{i}]", unit, f"{what} {i}")
         for i in (1, 2):
             self.output(f"x[{i}]", "m", f"tip position, {'xy'[i - 1]}")
-        self._read = {name: self.vector_reader(name, N) for name in ("q", "dq", "tau")}
-        self._write = {name: self.vector_writer(name, N) for name in ("q", "dq")}
-        self._force = self.vector_reader("F", 2)
-        self._write_tip = self.vector_writer("x", 2)
+        # fast accessors, each an attribute of its own (the FMU state leaves functions out)
+        self._read_q, self._read_dq, self._read_tau = (self.vector_reader(n, N) for n in ("q", "dq", "tau"))
+        self._write_q, self._write_dq = self.vector_writer("q", N), self.vector_writer("dq", N)
+        self._read_force, self._write_tip = self.vector_reader("F", 2), self.vector_writer("x", 2)
 
     def initialize(self) -> None:
         v = self.vector
@@ -55,13 +55,13 @@ class ThreeLinkArm(FmuFace):
         self._publish(tuple(v("q0", N)), tuple(v("dq0", N)))
 
     def _publish(self, q, dq) -> None:
-        self._write["q"](q)
-        self._write["dq"](dq)
+        self._write_q(q)
+        self._write_dq(dq)
         self._write_tip(tip(self._params.lengths, q))
 
     def do_step(self, current_time: float, step_size: float) -> bool:
-        q, dq = rk4_step(self._params, step_size, self._read["q"](), self._read["dq"](), self._read["tau"](),
-                         self._force(), self.substeps)
+        q, dq = rk4_step(self._params, step_size, self._read_q(), self._read_dq(), self._read_tau(),
+                         self._read_force(), self.substeps)
         if not all(map(isfinite, q + dq)):
             # a diverged arm: fail the step (fmi2Error) rather than feed NaN onwards
             raise FloatingPointError(f"state not finite after t = {current_time + step_size:.9g} s: q={q}, dq={dq}")

@@ -43,6 +43,14 @@ CONTRACT["HandOperator"] = {"inputs": {**CONTRACT["Environment"]["inputs"], "dra
                                        "x_drag[2]": "m"},
                             "outputs": {**{f"{n}[{j}]": u for n, u in (("F", "N"), ("x_hand", "m"), ("x_ref", "m"))
                                            for j in (1, 2)}}}
+# the three-link arm and its joint-space PD law (three_dof.json)
+CONTRACT["ThreeLinkArm"] = {"inputs": {**{f"tau[{j}]": "N.m" for j in (1, 2, 3)}, "F[1]": "N", "F[2]": "N"},
+                            "outputs": {**{f"{n}[{j}]": u for n, u in (("q", "rad"), ("dq", "rad/s")) for j in (1, 2, 3)},
+                                        "x[1]": "m", "x[2]": "m"}}
+CONTRACT["ThreeJointPdController"] = {
+    "inputs": {f"{n}[{j}]": u for n, u in (("q", "rad"), ("dq", "rad/s"), ("qr", "rad"), ("dqr", "rad/s"))
+               for j in (1, 2, 3)},
+    "outputs": {f"{n}[{j}]": u for n, u in (("tau", "N.m"), ("e", "rad")) for j in (1, 2, 3)}}
 TWINS = ("TwoLinkArm", "Operator", "Environment", "DelayChannel", "NtsmController")
 for _c in TWINS:  # each C twin swaps in for its pythonfmu FMU
     CONTRACT[f"{_c}C"] = CONTRACT[_c]
@@ -64,7 +72,7 @@ OPTIONS = {"TwoLinkArm": _ARM, "TwoLinkArmC": _ARM, "DelayChannel": _CHANNEL, "D
            "WaveController": {"side": ("WaveSide", ["master", "slave"]),
                               "treatment": ("WaveTreatment", ["none", "delay_gain", "tdpa"])}}
 #: The Integer parameters left: counts and seeds, no option among them.
-INTEGERS = {"TwoLinkArm": {"substeps"}, "TwoLinkArmC": {"substeps"}, "DelayChannel": {"seed"},
+INTEGERS = {"TwoLinkArm": {"substeps"}, "TwoLinkArmC": {"substeps"}, "ThreeLinkArm": {"substeps"}, "DelayChannel": {"seed"},
             "DelayChannelC": {"seed"}, "HandOperator": {"substeps", "moves"},
             **{m: {"rbf_nodes"} for m in ("NtsmController", "NtsmControllerC", "Ntsm1Controller", "Ntsm2Controller")}}
 
