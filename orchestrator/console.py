@@ -128,9 +128,11 @@ class Drive:
 def live_system(system: System) -> tuple[System, Drive]:
     """``system`` as a live run has it (for a spring, the master plant's force input
     unconnected: the console gives it) and what the page drives; the scenario needs an
-    analysis section naming the master plant."""
-    if not system.analysis:
-        raise ScenarioError(system.file, "$", "a live run needs an analysis section (its master plant is driven)")
+    analysis section in the teleoperation roles (the page draws their two-link arms)."""
+    if not system.analysis or "master" not in system.analysis:
+        raise ScenarioError(system.file, "$.analysis" if system.analysis else "$",
+                            "a live run needs an analysis section in the teleoperation roles (master, slave): the "
+                            "console drives the master plant and draws both two-link arms")
     live = system.live or {"drag": "spring", "tunable": {}}
     plant = system.analysis["master"]["plant"]
     inputs = {f"F[{j}]" for j in (1, 2)}

@@ -8,7 +8,7 @@ from __future__ import annotations
 import copy
 import csv
 import json
-from math import cos, sin, sqrt
+from math import sin, sqrt
 
 import numpy as np
 import pytest

@@ -122,6 +122,9 @@ def test_a_live_entry_names_settable_reals_with_ranges_and_a_hand_to_drag(tmp_pa
     kept, drive = live_system(hand)
     assert kept.connections == hand.connections and drive.names() == [
         "operator.drag", "operator.x_drag[1]", "operator.x_drag[2]", "channel_ms.d0", "channel_sm.d0"]
+    with pytest.raises(ScenarioError) as err:  # a declared analysis names no two-link arms for the page to draw
+        live_system(load_system(SCENARIOS / "three_dof.json"))
+    assert err.value.path == "$.analysis" and "teleoperation roles" in err.value.message
 
 
 def test_a_study_replays_a_recorded_run_over_other_networks(tmp_path, fmus):
