@@ -600,18 +600,24 @@ def _declarations(file: Path, instances: Mapping[str, Instance], analysis: dict)
         raise ScenarioError(file, exc.path, exc.message) from None
 
 
+def _settable_at(file: Path, path: str, system: System, name: str, prefix: str = "") -> ScalarVariable:
+    """The variable ``instance.variable`` that the run can set between steps; why it
+    cannot is a :class:`ScenarioError` at ``path`` (its message after ``prefix``)."""
+    from .execution import settable
+
+    try:
+        return settable(system, name)[1]
+    except (KeyError, ValueError, TypeError) as exc:
+        raise ScenarioError(file, path, prefix + exc.args[0]) from None
+
+
 def _live(file: Path, system: System, live: dict) -> dict:
     """The ``live`` entry, each tunable a Real that can be set between steps with a
     finite range ``least < most``."""
-    from .execution import settable
-
     tunable = {}
     for name, (least, most) in live.get("tunable", {}).items():
         path = f"$.live.tunable['{name}']"
-        try:
-            _, var = settable(system, name)
-        except (KeyError, ValueError, TypeError) as exc:
-            raise ScenarioError(file, path, exc.args[0]) from None
+        var = _settable_at(file, path, system, name)
         if var.type != "Real":
             raise ScenarioError(file, path, f"'{name}' is a {var.type}: a slider sets a Real")
         if not (math.isfinite(least) and math.isfinite(most) and least < most):
@@ -623,7 +629,6 @@ def _live(file: Path, system: System, live: dict) -> dict:
 def _recorded_inputs(file: Path, system: System, name: str) -> Path:
     """The inputs file ``name`` (relative to ``file``), every change of which sets a
     variable the run can set between steps."""
-    from .execution import settable
     from .live_inputs import RecordedInputs
 
     path = (file.parent / name).resolve()
@@ -634,8 +639,5 @@ def _recorded_inputs(file: Path, system: System, name: str) -> Path:
     except ValueError as exc:
         raise ScenarioError(file, "$.inputs", str(exc)) from None
     for variable in sorted(recorded.names()):
-        try:
-            settable(system, variable)
-        except (KeyError, ValueError, TypeError) as exc:
-            raise ScenarioError(file, "$.inputs", f"{path.name}: {exc.args[0]}") from None
+        _settable_at(file, "$.inputs", system, variable, f"{path.name}: ")
     return path
