@@ -28,7 +28,7 @@ TYPED = {"TwoLinkArm": ["Enumeration", "Integer"], "DelayChannel": ["Enumeration
          "NtsmController": ["Enumeration", "Integer"], "Ntsm1Controller": ["Enumeration", "Integer"],
          "Ntsm2Controller": ["Enumeration", "Integer"], "PdDampingController": [], "PdPlusDampingController": [],
          "WaveController": ["Enumeration"], "Operator": [], "HandOperator": ["Boolean", "Integer"],
-         "Environment": ["Boolean"], "Recorder": [],
+         "Environment": ["Boolean"], "Recorder": [], "ThreeLinkArm": ["Integer"], "ThreeJointPdController": [],
          "TwoLinkArmC": ["Enumeration", "Integer"], "OperatorC": [], "EnvironmentC": ["Boolean"],
          "DelayChannelC": ["Enumeration", "Integer"], "NtsmControllerC": ["Enumeration", "Integer"]}
 
