@@ -14,7 +14,7 @@ What is connected, how it is stepped, what is recorded, each in its own place:
 * :mod:`.algorithm`  - the master algorithm: initialization, variable step, stepping
 * :mod:`.observers`  - what watches a run: the recorder, progress (the protocol)
 * :mod:`.writers`    - result formats (``csv``, ``parquet``, ``mat``), a registry
-* :mod:`.analysis`   - metrics, figures, the comparison table, the summary
+* :mod:`.analysis`   - the declared analysis and its teleoperation preset: metrics, figures, the comparison table, the summary
 * :mod:`.provenance` - run.json: what produced a run and how it ended
 * :mod:`.files`      - atomic file writing
 * :mod:`.runner`     - one run of a scenario into its results folder
