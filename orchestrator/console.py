@@ -173,6 +173,8 @@ class Console:
         self.started = threading.Event()
         self._target: tuple[float, float] | None = None
         self._given: tuple[float, float] | None = None  # the hand's reference last pushed
+        self._force: tuple[float, float] | None = None  # the spring's force last pushed, for the pages
+        self._driver: asyncio.Task | None = None  # pushes the drag once a frame, whatever the pages
         self._server = None
         self._thread: threading.Thread | None = None
         inst = system.instances[drive.plant]
@@ -268,6 +270,8 @@ class Console:
                                        "tunable": self._sliders(), "rtf": self.factor, "rtf_choices": self.choices,
                                        "frame_rate": FRAME_RATE, "sides": sides,
                                        "wall": self._wall()}))
+        if self._driver is None:
+            self._driver = asyncio.create_task(self._drive())
         sender = asyncio.create_task(self._frames(ws))
         try:
             await self._messages(ws)
@@ -275,6 +279,8 @@ class Console:
             sender.cancel()
             self.pages -= 1
             if self.pages == 0:
+                self._driver.cancel()
+                self._driver = None
                 LOG.info("console: the last page closed: the run ends")
                 self.started.set()
                 self._stop()
@@ -347,9 +353,8 @@ class Console:
             LOG.warning("console: a malformed message refused (%s)", exc)
 
     def _give(self, row: dict[str, float]) -> tuple[float, float] | None:
-        """Push what the drag gives now (once a frame: one wake of the loop for all of
-        it): the spring's force from the latest row, or the hand's reference when the
-        pointer moved. The spring's force, for the page."""
+        """Push what the drag gives now: the spring's force from the latest row, or the
+        hand's reference when the pointer moved. The spring's force, for the pages."""
         target = self._target
         if target is None or not row:
             return None
@@ -365,14 +370,21 @@ class Console:
         self.live.push_all([(f"{p}.F[1]", force[0]), (f"{p}.F[2]", force[1])])
         return force
 
+    async def _drive(self) -> None:
+        """Push the drag once a frame (one wake of the loop for all of it), one task for
+        every page: two pages open push no more than one."""
+        period = 1.0 / FRAME_RATE
+        while True:
+            self._force = self._give(self.latest.latest()[1])
+            await asyncio.sleep(period)
+
     async def _frames(self, ws) -> None:
         period = 1.0 / FRAME_RATE
         while True:
             paused = self.live.held  # read first: when held, the row read next is the last there is
             ticks, row = self.latest.latest()
-            force = self._give(row)
             rt = self._realtime() or {}
-            await ws.send_text(json.dumps({"type": "frame", "t": ticks / 1e9, "row": row, "force": force,
+            await ws.send_text(json.dumps({"type": "frame", "t": ticks / 1e9, "row": row, "force": self._force,
                                            "paused": paused,
                                            "target": self._target, "lag_p99": rt.get("lag_p99_s"),
                                            "overruns": rt.get("overruns"), "rtf": rt.get("achieved_rtf"),

@@ -190,6 +190,40 @@ def _reading(ws, seconds: float) -> tuple[float, float]:
             return now, t
 
 
+def test_two_pages_push_the_drag_once_a_frame_not_once_each(tmp_path, fmus):
+    """Two pages open, one dragging for 2 s of the run: the spring's force is pushed by
+    one task at the frame rate (40 a second), not by each page's frames (80)."""
+    import csv
+
+    from websockets.sync.client import connect
+
+    from orchestrator.console import FRAME_RATE
+
+    proc, url = _live(tmp_path, stop=3.0)
+    base, token = url.split("/?token=")
+    address = base.replace("http://", "ws://") + "/ws?token=" + token
+    try:
+        with connect(address, origin=base, open_timeout=10) as one, connect(address, origin=base, open_timeout=10) as two:
+            for ws in (one, two):
+                assert json.loads(ws.recv(timeout=10))["type"] == "hello"
+            one.send(json.dumps({"type": "start"}))
+            one.send(json.dumps({"type": "drag", "x": 1.2, "y": 0.9}))
+            begun = _reading(one, 0.5)
+            ended = _reading(one, 2.5)
+            two.recv(timeout=10)  # the second page got frames all along
+            one.send(json.dumps({"type": "stop"}))
+        proc.wait(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, proc.stderr.read()
+    with open(tmp_path / "live" / "inputs.csv") as f:
+        ticks = [int(r["tick"]) for r in csv.DictReader(f) if r["variable"] == "master_plant.F[1]"]
+    inside = [t for t in ticks if begun[1] * 1e9 <= t <= ended[1] * 1e9]  # by simulated time, paced at 1x
+    rate = len(inside) / (ended[1] - begun[1])
+    assert 0.5 * FRAME_RATE < rate < 1.3 * FRAME_RATE, rate
+
+
 def test_the_server_refuses_a_wrong_token_or_origin_and_survives_malformed_messages_and_resets(tmp_path, fmus):
     import urllib.error
     import urllib.request
