@@ -171,6 +171,7 @@ def _written_out(doc: dict) -> dict:
     }
 
 
+@pytest.mark.slow
 def test_the_preset_is_its_declarations_written_out(tmp_path, fmus):
     """wall_contact.json to 4 s with its roles, and with the declarations the preset
     expands them to written in the scenario: the same numbers, to the bit."""
