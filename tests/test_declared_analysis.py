@@ -98,10 +98,18 @@ def test_a_study_over_foreign_fmus_writes_its_comparison(foreign, tmp_path):
              "variants": {f"kp{kp:g}": {"label": f"kp = {kp:g}", "instances": {"pd": {"parameters": _gains(kp)}}}
                           for kp in (25.0, 100.0, 400.0)}}
     study["variants"]["bare"] = {"label": "no analysis", "base": "bare.json"}
+    gains = ["kp25", "kp100", "kp400"]
+    study["figures"] = [{"file": "fig_pd.png", "variants": gains, "side": "pd", "signal": "tau"},
+                        {"file": "fig_obs.png", "variants": gains, "signal": "E_obs"},
+                        {"file": "fig_bare.png", "variants": ["bare"], "side": "pd", "signal": "tau"}]
     (tmp_path / "study.json").write_text(json.dumps(study))
     loaded = load_study(tmp_path / "study.json")
     results = run_study(loaded, tmp_path / "out", jobs=1)
-    rows, _ = write_tables(loaded, tmp_path / "out", results)
+    rows, skipped = write_tables(loaded, tmp_path / "out", results)
+    # the declared effort's overlay (three panels) and the block's observer; the bare base has no such series
+    assert skipped == ["fig_bare.png"]
+    assert (tmp_path / "out" / "fig_pd.png").is_file() and (tmp_path / "out" / "fig_obs.png").is_file()
+    assert set(results["kp100"].series) == {"time", "pd.tau[1]", "pd.tau[2]", "pd.tau[3]"}
     with open(tmp_path / "out" / "comparison.csv") as f:
         table = {r["controller"]: r for r in csv.DictReader(f)}
     assert set(table) == {"kp = 25", "kp = 100", "kp = 400", "no analysis"}

@@ -278,11 +278,13 @@ _SIGNALS = {"e": ("synchronization error", "rad"), "tau": ("control torque", "N 
 
 def write_energy_figure(path: Path, spec: dict, labels: dict[str, str], folders: dict[str, Path]) -> None:
     """The communication block's passivity observer ``E_obs`` of each variant in
-    ``spec``, read from its ``energy.csv`` (the least value in each bucket)."""
+    ``spec``, read from its ``energy.csv`` (the least value in each bucket; of a
+    declared analysis, its first block's)."""
     fig, ax = plt.subplots(figsize=(7.5, 4.0))
     for name in spec["variants"]:
         data = np.genfromtxt(folders[name] / "energy.csv", delimiter=",", names=True)
-        ax.plot(data["time"], data["E_obs_min"], label=labels[name], lw=0.9)
+        least = next(c for c in data.dtype.names if c.startswith("E_obs") and c.endswith("_min"))
+        ax.plot(data["time"], data[least], label=labels[name], lw=0.9)
     ax.axhline(0.0, color="k", lw=0.6)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("$E_{obs}$ (J)")
@@ -295,11 +297,14 @@ def write_energy_figure(path: Path, spec: dict, labels: dict[str, str], folders:
 
 def write_figure(path: Path, spec: dict, labels: dict[str, str], series: dict[str, dict[str, np.ndarray]]) -> None:
     """One overlay figure: the side's error (or torque) of each variant in ``spec``,
-    one panel per joint."""
+    one panel per joint (as many as the side has)."""
     signal = spec.get("signal", "e")
     what, unit = _SIGNALS[signal]
-    fig, axes = plt.subplots(2, 1, figsize=(7.5, 5.6), sharex=True)
-    for j, ax in zip((1, 2), axes):
+    first = series[spec["variants"][0]]
+    joints = [j for j in range(1, len(first) + 1) if f"{spec['side']}.{signal}[{j}]" in first]
+    fig, axes = plt.subplots(len(joints), 1, figsize=(7.5, 2.8 * len(joints)), sharex=True, squeeze=False)
+    axes = axes[:, 0]
+    for j, ax in zip(joints, axes):
         for name in spec["variants"]:
             s = series[name]
             ax.plot(s["time"], s[f"{spec['side']}.{signal}[{j}]"], label=labels[name], lw=0.9)

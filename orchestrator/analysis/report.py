@@ -31,9 +31,13 @@ class Report:
         return columns, rows
 
     def series(self, declared: Declarations) -> dict[str, str]:
-        """The signals a study's overlay figures draw (``<side>.<signal>[j]`` -> ``instance.variable``):
-        none for declarations, whose studies write their table and metric figures only."""
-        return {}
+        """The signals a study's overlay figures draw, ``<name>.e[k]`` (a tracking pair's
+        declared error) and ``<name>.tau[k]`` (an effort) -> ``instance.variable``; a
+        computed error is no recorded signal, and has none."""
+        out = {f"{name}.e[{k + 1}]": s for name, t in declared.tracking.items() for k, s in enumerate(t.error or ())}
+        out.update({f"{name}.tau[{k + 1}]": s for name, signals in declared.efforts.items()
+                    for k, s in enumerate(signals)})
+        return out
 
     def figure_columns(self, declared: Declarations, outputs: Collection[str]) -> list[str]:
         """The outputs the figures draw."""
