@@ -186,30 +186,34 @@ class Reader:
             raise DeclarationError(path, f"unknown instance '{inst}'")
         return inst, name
 
+    def _names(self, path: str, spec: Any) -> tuple[str, list[str]]:
+        """The instance and the variable names one string names: ``name[a:b]``,
+        ``name[*]`` (every element the instance has) or one variable."""
+        vector = _VECTOR.match(spec) if isinstance(spec, str) else None
+        part = _SLICE.match(spec) if isinstance(spec, str) else None
+        if not (vector or part):
+            inst, name = self._split(path, spec)
+            return inst, [name]
+        inst, name = (part or vector)["instance"], (part or vector)["name"]
+        if inst not in self.instances:
+            raise DeclarationError(path, f"unknown instance '{inst}'")
+        if part:
+            a, b = int(part["a"]), int(part["b"])
+            if not 1 <= a <= b:
+                raise DeclarationError(path, f"'{spec}': elements from {a} to {b}")
+            return inst, [f"{name}[{k}]" for k in range(a, b + 1)]
+        names = []
+        while f"{name}[{len(names) + 1}]" in self.instances[inst].variables:
+            names.append(f"{name}[{len(names) + 1}]")
+        if not names:
+            raise DeclarationError(path, f"'{inst}' has no '{name}[1]'")
+        return inst, names
+
     def signals(self, path: str, spec: Any) -> tuple[str, ...]:
         """The outputs ``spec`` names (a string or a list of strings, ``[*]`` expanded)."""
         if isinstance(spec, list):
             return tuple(s for k, item in enumerate(spec) for s in self.signals(f"{path}[{k}]", item))
-        vector = _VECTOR.match(spec) if isinstance(spec, str) else None
-        part = _SLICE.match(spec) if isinstance(spec, str) else None
-        if part:
-            inst, name = self._split(path, spec)[0], part["name"]
-            a, b = int(part["a"]), int(part["b"])
-            if not 1 <= a <= b:
-                raise DeclarationError(path, f"'{spec}': elements from {a} to {b}")
-            names = [f"{name}[{k}]" for k in range(a, b + 1)]
-        elif vector:
-            inst, name = vector["instance"], vector["name"]
-            if inst not in self.instances:
-                raise DeclarationError(path, f"unknown instance '{inst}'")
-            names = []
-            while f"{name}[{len(names) + 1}]" in self.instances[inst].variables:
-                names.append(f"{name}[{len(names) + 1}]")
-            if not names:
-                raise DeclarationError(path, f"'{inst}' has no '{name}[1]'")
-        else:
-            inst, name = self._split(path, spec)
-            names = [name]
+        inst, names = self._names(path, spec)
         for n in names:
             var = self.instances[inst].variables.get(n)
             if var is None or var.causality != "output":
@@ -230,16 +234,10 @@ class Reader:
         return value
 
     def values(self, path: str, spec: Any) -> tuple[float, ...]:
-        """A list of values, or ``"instance.name[*]"``: the start values of its elements."""
-        if isinstance(spec, str) and _VECTOR.match(spec):
-            inst, name = _VECTOR.match(spec)["instance"], _VECTOR.match(spec)["name"]
-            k, out = 1, []
-            while f"{name}[{k}]" in getattr(self.instances.get(inst), "variables", {}):
-                out.append(self.value(path, f"{inst}.{name}[{k}]"))
-                k += 1
-            if not out:
-                raise DeclarationError(path, f"'{spec}' names no variable")
-            return tuple(out)
+        """A list of values, or ``"instance.name[*]"`` (or ``[a:b]``): the start values of its elements."""
+        if isinstance(spec, str) and (_VECTOR.match(spec) or _SLICE.match(spec)):
+            inst, names = self._names(path, spec)
+            return tuple(self.value(path, f"{inst}.{n}") for n in names)
         if not isinstance(spec, list) or not spec:
             raise DeclarationError(path, "expected a list of values or 'instance.name[*]'")
         return tuple(self.value(f"{path}[{k}]", v) for k, v in enumerate(spec))
