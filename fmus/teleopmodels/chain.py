@@ -24,6 +24,7 @@ times per RK4 substep.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from math import copysign, cos, sin, sqrt
 from typing import Sequence, Tuple
 
@@ -44,6 +45,11 @@ class ChainParams:
     @property
     def n(self) -> int:
         return len(self.lengths)
+
+    @cached_property
+    def coefficients(self) -> Vec:
+        """The gravity coefficients :func:`gravity_coefficients` (kg m), computed once."""
+        return gravity_coefficients(self.masses, self.lengths)
 
 
 def absolute_angles(q: Sequence[float]) -> list[float]:
@@ -76,8 +82,7 @@ def gravity(coefficients: Sequence[float], g: float, q: Sequence[float]) -> Vec:
 
 def potential_energy(p: ChainParams, q: Sequence[float]) -> float:
     """``V = sum c_k g sin theta_k`` (J): zero with every link horizontal."""
-    c = gravity_coefficients(p.masses, p.lengths)
-    return sum(ck * p.g * sin(th) for ck, th in zip(c, absolute_angles(q)))
+    return sum(ck * p.g * sin(th) for ck, th in zip(p.coefficients, absolute_angles(q)))
 
 
 def tip(lengths: Sequence[float], q: Sequence[float]) -> Tuple[float, float]:
@@ -151,7 +156,7 @@ def acceleration(p: ChainParams, q: Sequence[float], dq: Sequence[float], tau: S
                  force: Sequence[float]) -> Vec:
     """``q'' = M^-1 (tau + J^T F - h - G - F_fric)`` (rad/s^2)."""
     h = velocity_terms(p, q, dq)
-    g = gravity(gravity_coefficients(p.masses, p.lengths), p.g, q)
+    g = gravity(p.coefficients, p.g, q)
     f = tip_torques(p.lengths, q, force)
     rhs = [tau[j] + f[j] - h[j] - g[j] - p.fv[j] * dq[j] - p.fc[j] * (copysign(1.0, dq[j]) if dq[j] != 0.0 else 0.0)
            for j in range(p.n)]

@@ -135,6 +135,7 @@ class MetricsObserver:
     def on_start(self, index: Mapping[str, int], ticks: int, values: np.ndarray) -> None:
         self._pick = np.array([index[name] for name in self.needs], dtype=np.intp)
         self._col = {name: k for k, name in enumerate(self.needs)}
+        self._index: dict[tuple[str, ...], np.ndarray] = {}
         self._t0 = to_seconds(ticks)
         self.on_steps(np.array([ticks], np.int64), values[np.newaxis])
 
@@ -142,7 +143,10 @@ class MetricsObserver:
         self._block.add(ticks, rows[:, self._pick])
 
     def _columns(self, rows: np.ndarray, signals: tuple[str, ...]) -> np.ndarray:
-        return rows[:, [self._col[s] for s in signals]]
+        index = self._index.get(signals)
+        if index is None:  # once per vector of signals, not once per block
+            index = self._index[signals] = np.array([self._col[s] for s in signals], dtype=np.intp)
+        return rows[:, index]
 
     def _error(self, rows: np.ndarray, t: Tracking, k: int) -> np.ndarray:
         col = self._col
