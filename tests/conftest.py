@@ -90,3 +90,18 @@ class Single:
     def close(self) -> None:
         self.slave.terminate()
         self.slave.free()
+
+
+def recorded_run(file: Path, doc: dict, out: Path, figures_on: bool = False) -> tuple[dict, dict]:
+    """Run the scenario document ``doc`` (read from ``file``) into ``out``: its metrics and
+    its recorded time series, column name -> values."""
+    import numpy as np
+
+    from orchestrator.runner import run_scenario
+    from orchestrator.scenario import from_document
+
+    metrics, _ = run_scenario(from_document(file, doc, build.resolve_model), out, figures_on=figures_on, quiet=True)
+    with open(out / "timeseries.csv") as f:
+        names = f.readline().strip().split(",")
+    data = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)
+    return metrics, {n: data[:, i] for i, n in enumerate(names)}

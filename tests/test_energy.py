@@ -8,12 +8,9 @@ import json
 import numpy as np
 import pytest
 
-from conftest import SCENARIOS
-from orchestrator import build
+from conftest import SCENARIOS, recorded_run
 from orchestrator.analysis.declarations import planar_gravity, planar_tip
 from orchestrator.analysis.energy import Envelope, HeldWork
-from orchestrator.runner import run_scenario
-from orchestrator.scenario import from_document
 from teleopmodels.arm import gravity, kinetic_energy, potential_energy, tip_position, z_from_masses
 
 RNG = np.random.default_rng(1515)
@@ -73,13 +70,7 @@ def _run(tmp_path, name: str, changes, step: float = 2e-4, stop: float = 3.0):
     changes(doc)
     doc["experiment"].update(stop=stop, step=step)
     doc["recording"] = {"variables": ["master_plant.*", "slave_plant.*"]}
-    out = tmp_path / name
-    metrics, _ = run_scenario(from_document(SCENARIOS / "wall_contact.json", doc, build.resolve_model), out,
-                              figures_on=False, quiet=True)
-    with open(out / "timeseries.csv") as f:
-        names = f.readline().strip().split(",")
-    data = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)
-    return metrics, {n: data[:, i] for i, n in enumerate(names)}
+    return recorded_run(SCENARIOS / "wall_contact.json", doc, tmp_path / name)
 
 
 def _residuals(metrics: dict, s: dict, friction: dict) -> dict[str, float]:

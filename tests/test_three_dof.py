@@ -9,10 +9,7 @@ import json
 import numpy as np
 import pytest
 
-from conftest import SCENARIOS
-from orchestrator import build
-from orchestrator.runner import run_scenario
-from orchestrator.scenario import from_document
+from conftest import SCENARIOS, recorded_run
 from teleopmodels import chain
 
 MASSES, LENGTHS = (2.0, 1.5, 0.8), (0.6, 0.5, 0.35)
@@ -25,13 +22,7 @@ def _run(tmp_path, name: str, step: float, stop: float):
     doc["experiment"].update(stop=stop, step=step)
     doc["recording"] = {"variables": ["master_plant.*", "slave_plant.*", "master_ctrl.tau*", "slave_ctrl.tau*",
                                       "operator.F*"]}
-    out = tmp_path / name
-    metrics, _ = run_scenario(from_document(SCENARIOS / "three_dof.json", doc, build.resolve_model), out,
-                              figures_on=True, quiet=True)
-    with open(out / "timeseries.csv") as f:
-        names = f.readline().strip().split(",")
-    data = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)
-    return metrics, {n: data[:, i] for i, n in enumerate(names)}
+    return recorded_run(SCENARIOS / "three_dof.json", doc, tmp_path / name, figures_on=True)
 
 
 def _vectors(s: dict, prefix: str) -> np.ndarray:
