@@ -247,7 +247,9 @@ class MasterAlgorithm:
                     slaves[n].set_inputs()
                 for n in stage:
                     slaves[n].get_outputs()
-            if previous is not None and np.array_equal(previous, values, equal_nan=True):
+            raw = self.layout.raw  # a 64-bit integer's entry is its bytes, which no float comparison sees whole
+            if previous is not None and np.array_equal(previous, values, equal_nan=True) and \
+                    np.array_equal(previous.view(np.int64)[raw], values.view(np.int64)[raw]):
                 break
             previous = values.copy()
         else:

@@ -27,6 +27,8 @@ from . import isolation
 from .layout import ValueLayout
 from .scenario import System
 from .slave import Slave
+from .slave3 import Slave3
+from .variables import is_fmi3
 
 LOG = logging.getLogger("orchestrator")
 
@@ -49,6 +51,9 @@ def settable(system: System, name: str) -> tuple[str, ScalarVariable]:
     if var.type not in ("Real", "Integer", "Enumeration", "Boolean"):
         raise TypeError(f"'{name}' is a {var.type}: Real, Integer, Enumeration and Boolean variables can be set "
                         "between steps")
+    if variable in inst.elements:
+        raise TypeError(f"'{name}' is an element of the FMI 3.0 array '{inst.elements[variable].array}', which is "
+                        "set whole: it cannot be set between steps")
     return instance, var
 
 
@@ -81,7 +86,8 @@ class Execution:
                 target = self._workdir / f"{len(unzipped)}_{inst.fmu.stem}"
                 unzipped[inst.fmu] = Path(extract(str(inst.fmu), str(target)))
                 isolation.claim(name, inst.fmu, unzipped[inst.fmu])
-            slave = Slave(name, inst.md, unzipped[inst.fmu])
+            slave = Slave3(name, inst.md, unzipped[inst.fmu], inst.elements) if is_fmi3(inst.md) else \
+                Slave(name, inst.md, unzipped[inst.fmu])
             self.slaves[name] = slave
             slave.instantiate(to_seconds(ex.start), to_seconds(ex.stop), ex.tolerance)
             slave.set_parameters(inst.parameters)
@@ -97,10 +103,7 @@ class Execution:
     def set(self, name: str, value: float | int | bool) -> None:
         """Write ``name`` (:func:`settable`; an Enumeration by its value) before the next step."""
         instance, var = settable(self.system, name)
-        fmu = self.slaves[instance]._fmu
-        setter, kind = {"Real": (fmu.setReal, float), "Integer": (fmu.setInteger, int),
-                        "Enumeration": (fmu.setInteger, int), "Boolean": (fmu.setBoolean, bool)}[var.type]
-        setter([var.valueReference], [kind(value)])
+        self.slaves[instance].write(var, value)
 
     def __exit__(self, *exc) -> None:
         for s in self.slaves.values():

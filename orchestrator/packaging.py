@@ -326,23 +326,26 @@ def compile_shared(source: Path, binary: Path, includes: Sequence[Path]) -> None
 def package_c(source: Path, fmu_path: Path) -> None:
     """Compile the C model ``source`` (its model description beside it, the same name
     ending ``.xml``; the headers it includes from its folder) into ``fmu_path`` (written
-    atomically), with the FMI 2.0 headers shipped by fmpy (see :func:`compile_shared`).
-    The FMU holds the binary for this platform and the sources under ``sources/``."""
+    atomically), with the FMI 2.0 and 3.0 headers shipped by fmpy (see
+    :func:`compile_shared`). The FMU holds the binary for this platform (under the
+    platform folder of the description's FMI version: ``linux64`` for 2.0,
+    ``x86_64-linux`` for 3.0) and the sources under ``sources/``."""
     import fmpy
 
     headers = Path(fmpy.__file__).parent / "c-code"
     xml = description_of(source)
     local = sorted(source.parent.glob("*.h"))
-    identifier = ET.parse(xml).getroot().find("CoSimulation").get("modelIdentifier")
+    root = ET.parse(xml).getroot()
+    identifier = root.find("CoSimulation").get("modelIdentifier")
+    platform = fmpy.platform_tuple if root.get("fmiVersion", "").startswith("3.") else fmpy.platform
     with tempfile.TemporaryDirectory(prefix="teleop_cbuild_") as tmp:
         binary = Path(tmp) / f"{identifier}{fmpy.sharedLibraryExtension}"
         compile_shared(source, binary, [headers, source.parent])
         with replacing(fmu_path) as partial, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
             z.write(xml, "modelDescription.xml")
-            z.write(binary, f"binaries/{fmpy.platform}/{binary.name}")
+            z.write(binary, f"binaries/{platform}/{binary.name}")
             for part in [source, *local]:
                 z.write(part, f"sources/{part.name}")
-
 
 if __name__ == "__main__":
     if len(sys.argv) not in (3, 4):

@@ -61,8 +61,9 @@ def columns(system: System, names: Sequence[str]) -> list[Column]:
     for name in names:
         inst, _, var = name.partition(".")
         v = system.instances[inst].variables[var]
-        out.append(Column(name, v.unit or (v.declaredType.unit if v.declaredType else None) or "",
-                          v.description or "", v.causality, v.type))
+        declared = v.declaredType
+        out.append(Column(name, v.unit or (declared.unit if declared else None) or "", v.description or "",
+                          v.causality, v.type, v.displayUnit or (declared.displayUnit if declared else None) or ""))
     return out
 
 

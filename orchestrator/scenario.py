@@ -28,13 +28,14 @@ from fmpy.model_description import ModelDescription, ScalarVariable
 
 from teleopmodels.timebase import NotWholeTicks, nearest_tick, to_seconds, to_ticks
 
-from . import archives, coupling as schemes, enumerations, isolation, model_description
+from . import archives, coupling as schemes, enumerations, isolation, model_description, variables as fmi_variables
 from . import writers
 from .analysis import teleoperation
 from .analysis.declarations import DeclarationError, Declarations, declare
 from .analysis.report import Report
 
-_SLICE = re.compile(r"^(?P<base>.*)\[(?P<a>\d+):(?P<b>\d+)\]$")
+#: ``name[a:b]``, or the last index of an array element ``name[i,j,a:b]``
+_SLICE = re.compile(r"^(?P<base>.*)\[(?P<lead>(?:\d+,)*)(?P<a>\d+):(?P<b>\d+)\]$")
 
 
 class ScenarioError(ValueError):
@@ -55,6 +56,8 @@ class Instance:
     variables: dict[str, ScalarVariable]
     #: ``{variable name: (type, value reference, value)}``
     parameters: dict[str, tuple[str, int, object]] = field(default_factory=dict)
+    #: The FMI 3.0 array elements among ``variables`` (:mod:`.variables`; none in FMI 2.0).
+    elements: dict[str, fmi_variables.Element] = field(default_factory=dict)
 
     @property
     def feedthrough(self) -> bool:
@@ -80,14 +83,16 @@ class Instance:
         if var.type == "Boolean":
             return var.start in ("true", "1")
         try:
-            return float(var.start) if var.type == "Real" else var.start if var.type == "String" else int(var.start)
+            if var.type in ("Real", "Float32"):
+                return float(var.start)
+            return var.start if var.type in ("String", "Binary") else int(var.start)
         except ValueError:
             raise ValueError(f"{self.md.modelName} instance '{self.name}': the start value of '{name}' is "
                              f"{var.start!r}, no {var.type}") from None
 
     def outputs(self) -> list[ScalarVariable]:
-        """The outputs the master can read: every one but the String ones."""
-        return [v for v in self.md.modelVariables if v.causality == "output" and v.type != "String"]
+        """The outputs the master can read: those of a number type (not String, Binary)."""
+        return [v for v in self.variables.values() if v.causality == "output" and v.type in fmi_variables.NUMBER_TYPES]
 
 
 @dataclass(frozen=True)
@@ -224,12 +229,12 @@ def _interval(file: Path | str, path: str, seconds: float) -> int:
 MAX_SLICE = 10_000
 #: The most communication steps a scenario may ask for at its nominal step.
 MAX_STEPS = 10**9
-_INT32 = (-2**31, 2**31 - 1)
 
 
 def expand(ref: str) -> list[str]:
-    """``inst.q[1:2]`` -> ``[inst.q[1], inst.q[2]]``; other references unchanged. A
-    reversed or too long slice is a ValueError."""
+    """``inst.q[1:2]`` -> ``[inst.q[1], inst.q[2]]``, ``inst.m[2,1:3]`` -> ``[inst.m[2,1],
+    inst.m[2,2], inst.m[2,3]]``; other references unchanged. A reversed or too long
+    slice is a ValueError."""
     m = _SLICE.match(ref)
     if not m:
         return [ref]
@@ -238,7 +243,7 @@ def expand(ref: str) -> list[str]:
         raise ValueError(f"'{ref}' is a reversed slice")
     if b - a + 1 > MAX_SLICE:
         raise ValueError(f"'{ref}' has more than {MAX_SLICE} elements")
-    return [f"{m['base']}[{i}]" for i in range(a, b + 1)]
+    return [f"{m['base']}[{m['lead']}{i}]" for i in range(a, b + 1)]
 
 
 def matches(name: str, pattern: str) -> bool:
@@ -264,7 +269,13 @@ def _check_capabilities(file: Path, instances: dict[str, "Instance"], ex: Experi
             raise ScenarioError(file, where, f"{inst.fmu.name} can be instantiated only once per process "
                                              f"(canBeInstantiatedOnlyOncePerProcess); '{per_file[inst.fmu][0]}' is one")
         if cs.canHandleVariableCommunicationStepSize:
-            continue
+            continue  # an FMI 3.0 fixedInternalStepSize is then the FMU's own affair
+        internal = getattr(cs, "fixedInternalStepSize", None)
+        if internal and ex.step % max(nearest_tick(float(internal)), 1):
+            raise ScenarioError(file, where, f"{inst.fmu.name} steps internally by {float(internal):g} s "
+                                             f"(fixedInternalStepSize) and cannot handle a variable communication "
+                                             f"step size: the step, {to_seconds(ex.step):g} s, must be a whole "
+                                             "multiple of it")
         fixed = f"{inst.fmu.name} cannot handle a variable communication step size, so every step must be " \
                 f"the nominal {to_seconds(ex.step):g} s"
         if ex.variable_step and announced:
@@ -277,17 +288,25 @@ def _check_capabilities(file: Path, instances: dict[str, "Instance"], ex: Experi
             raise ScenarioError(file, where, f"{fixed}, and its own (DefaultExperiment stepSize) is {float(own):g} s")
 
 
+#: The types whose every value a Real (float64) holds exactly: they convert into a Real on request.
+CONVERTIBLE = ("Integer", "Enumeration", "Boolean", "Float32", "Int8", "UInt8", "Int16", "UInt16", "UInt32")
+
+
 def connection_refused(source: str, destination: str, convert: bool) -> str | None:
-    """Why an output of FMI type ``source`` cannot feed an input of type
-    ``destination`` (``convert``: the connection asks for a conversion to Real), or
-    ``None``."""
-    if "String" in (source, destination):
-        return "String values are not connected (the master's value vector holds numbers)"
+    """Why an output of type ``source`` cannot feed an input of type ``destination``
+    (the master's names, :mod:`.variables`; ``convert``: the connection asks for a
+    conversion to Real), or ``None``."""
+    for kind in (source, destination):
+        if kind not in fmi_variables.NUMBER_TYPES:
+            return f"{kind} values are not connected (the master's value vector holds numbers)"
     if source == destination:
-        return "convert is only for an Integer, Enumeration or Boolean output into a Real input" if convert else None
-    if destination == "Real" and source in ("Integer", "Enumeration", "Boolean"):
+        return "convert is only for an output of a type a Real holds exactly into a Real input" if convert else None
+    if destination == "Real" and source in CONVERTIBLE:
         return None if convert else 'a different type: add {"convert": true} to pass its value as a Real'
-    return "a different type, and only an Integer, Enumeration or Boolean output converts (into a Real input)"
+    if destination == "Real" and source in fmi_variables.RAW_TYPES:
+        return "a different type, and a 64-bit integer does not convert into a Real (a float64 cannot hold every one)"
+    return (f"a different type, and only an output of {', '.join(CONVERTIBLE)} converts "
+            "(into a Real input)")
 
 
 def article(word: str) -> str:
@@ -304,19 +323,25 @@ def not_settable(var: ScalarVariable) -> str | None:
     if var.causality == "independent":
         return "is the independent variable (time)"
     # fmpy fills in the FMI 2.0 default initial where the model description leaves it out
-    if var.causality in ("parameter", "input") or var.initial in ("exact", "approx"):
+    if var.causality in ("parameter", "structuralParameter", "input") or var.initial in ("exact", "approx"):
         return None
     return (f"is {article(var.causality)} with initial=\"{var.initial}\": FMI 2.0 lets a master set only "
             "parameters, inputs and variables whose initial is exact or approx")
 
 
-def _typed(value, kind: str) -> bool:
-    if kind == "Real":
+def _typed(value, kind: str, fmi3: bool = False) -> bool:
+    """Whether ``value`` (from JSON) is a value of the master's type ``kind``; an
+    FMI 3.0 Enumeration is 64-bit, an FMI 2.0 one 32-bit."""
+    if kind in ("Real", "Float32"):
         return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-    if kind in ("Integer", "Enumeration"):  # FMI 2.0 Integers are 32-bit: a larger value would wrap
-        return isinstance(value, int) and not isinstance(value, bool) and _INT32[0] <= value <= _INT32[1]
+    if kind in fmi_variables.INTEGER_RANGES or kind == "Enumeration":  # a value out of range would wrap
+        least, most = fmi_variables.INTEGER_RANGES["Int64" if kind == "Enumeration" and fmi3 else
+                                                    "Integer" if kind == "Enumeration" else kind]
+        return isinstance(value, int) and not isinstance(value, bool) and least <= value <= most
     if kind == "Boolean":
         return isinstance(value, bool)
+    if kind == "Binary":  # as the model description writes it: hexadecimal digits, two per byte
+        return isinstance(value, str) and len(value) % 2 == 0 and all(c in "0123456789abcdefABCDEF" for c in value)
     return isinstance(value, str)
 
 
@@ -435,9 +460,10 @@ def _set_parameter(file: Path, inst: Instance, pname: str, value, path: str) -> 
             value = enumerations.value_of(var, value)
         except ValueError as exc:
             raise ScenarioError(file, path, f"'{pname}' of {md.modelName} {exc}") from None
-    if not _typed(value, var.type):
-        raise ScenarioError(file, path, f"'{pname}' of {md.modelName} is {var.type}, got {json.dumps(value)}")
-    inst.parameters[pname] = (var.type, var.valueReference, float(value) if var.type == "Real" else value)
+    if not _typed(value, var.type, fmi_variables.is_fmi3(md)):
+        kind = f"{var.type} (hexadecimal digits)" if var.type == "Binary" else var.type
+        raise ScenarioError(file, path, f"'{pname}' of {md.modelName} is {kind}, got {json.dumps(value)}")
+    inst.parameters[pname] = (var.type, var.valueReference, float(value) if var.type in ("Real", "Float32") else value)
 
 
 def _bind_shared(file: Path, doc: dict, instances: dict[str, Instance]) -> None:
@@ -490,8 +516,15 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
             raise ScenarioError(file, f"{where}.content_sha256", f"{fmu.name}'s content is not the one this scenario "
                                 "was resolved with (its model code changed since): rebuild from those sources or "
                                 "remove the digest to run the FMU as it is")
-        inst = Instance(name, fmu, md, {v.name: v for v in md.modelVariables})
-        for pname, value in spec.get("parameters", {}).items():
+        why = fmi_variables.unsupported(md)
+        if why:
+            raise ScenarioError(file, f"{where}.fmu", f"{fmu.name}: {why}")
+        given = spec.get("parameters", {})
+        sizes = {v.name: given[v.name] for v in md.modelVariables
+                 if v.causality == "structuralParameter" and isinstance(given.get(v.name), int)}
+        scalars, elements = fmi_variables.scalars(md, sizes)
+        inst = Instance(name, fmu, md, scalars, elements=elements)
+        for pname, value in given.items():
             _set_parameter(file, inst, pname, value, f"{where}.parameters['{pname}']")
         instances[name] = inst
     _bind_shared(file, doc, instances)
@@ -532,6 +565,7 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
             fed[d_ref] = s_ref
             connections.append(Connection(s_inst, s_var.name, d_inst, d_var.name, convert))
     for name, inst in instances.items():
+        _check_whole_arrays(file, inst, fed)
         for pname in inst.parameters:
             if f"{name}.{pname}" in fed:
                 raise ScenarioError(file, f"$.instances.{name}.parameters['{pname}']",
@@ -563,9 +597,10 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
     for j, pattern in enumerate(patterns):
         hits = [o for o in all_outputs if matches(f"{o[0]}.{o[1]}", pattern)]
         if not hits:
-            strings = [f"{n}.{v.name}" for n, inst in instances.items() for v in inst.md.modelVariables
-                       if v.causality == "output" and v.type == "String" and matches(f"{n}.{v.name}", pattern)]
-            raise ScenarioError(file, f"$.recording.variables[{j}]", f"'{pattern}' matches only String outputs "
+            strings = [f"{n}.{v.name}" for n, inst in instances.items() for v in inst.variables.values()
+                       if v.causality == "output" and v.type in ("String", "Binary")
+                       and matches(f"{n}.{v.name}", pattern)]
+            raise ScenarioError(file, f"$.recording.variables[{j}]", f"'{pattern}' matches only String or Binary outputs "
                                 f"({', '.join(strings[:3])}), which are not recorded" if strings else
                                 f"'{pattern}' matches no output")
         recorded += [o for o in hits if o not in recorded]
@@ -583,6 +618,22 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
     if "shared" in doc:
         system = dataclasses.replace(system, shared=doc["shared"])
     return system
+
+
+def _check_whole_arrays(file: Path, inst: Instance, fed: Mapping[str, str]) -> None:
+    """Refuse an FMI 3.0 array input only some of whose elements are connected: FMI 3.0
+    sets an array whole, so the master would have to make up the others."""
+    arrays: dict[str, list[str]] = {}
+    for name, element in inst.elements.items():
+        if inst.variables[name].causality == "input":
+            arrays.setdefault(element.array, []).append(name)
+    for array, names in arrays.items():
+        connected = [n for n in names if f"{inst.name}.{n}" in fed]
+        if connected and len(connected) != len(names):
+            missing = [n for n in names if f"{inst.name}.{n}" not in fed]
+            raise ScenarioError(file, "$.connections", f"'{inst.name}.{connected[0]}' is connected but "
+                                f"'{inst.name}.{missing[0]}' is not: FMI 3.0 sets the array input '{array}' whole, "
+                                f"so connect all its {len(names)} elements")
 
 
 def _declarations(file: Path, instances: Mapping[str, Instance], analysis: dict) -> Declarations:

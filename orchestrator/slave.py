@@ -39,7 +39,8 @@ class SlaveError(RuntimeError):
     def __init__(self, instance: str, call: str, status: int, time: float | None) -> None:
         when = "" if time is None else f" at t = {time:.9g} s"
         name = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
-        super().__init__(f"{instance}: {call} returned fmi2{name}{when}")
+        version = "fmi3" if call.startswith("fmi3") else "fmi2"  # the statuses have the same values
+        super().__init__(f"{instance}: {call} returned {version}{name}{when}")
         self.instance, self.call, self.status, self.time = instance, call, status, time
 
 
@@ -79,8 +80,57 @@ def _runs(vrs: Sequence[int], kinds: Sequence[str]):
     return runs
 
 
-class Slave:
+class CheckedCalls:
+    """The checked calls an FMI 2.0 and an FMI 3.0 instance share: a status worse than
+    Warning, or an fmpy call that raises, becomes a :class:`SlaveError` (and marks the
+    instance failed); the bound inputs are set and the outputs read run by run."""
+
+    name: str
+    time: float | None
+    failed: bool
+    _sets: list[tuple]
+    _gets: list[tuple]
+
+    def _check(self, call: str, status: int) -> None:
+        if status > 1:
+            self.failed = True
+            raise SlaveError(self.name, call, status, self.time)
+
+    def _checked(self, call: str, fn, *args):
+        """``fn(*args)`` (an fmpy call), its exception turned into a SlaveError."""
+        try:
+            return fn(*args)
+        except Exception as exc:  # fmpy raises FMICallException with the status
+            status = getattr(exc, "status", 3)
+            self.failed = True
+            raise SlaveError(self.name, call, status, self.time) from exc
+
+    def free(self) -> None:
+        """Free the instance, unless a call of it failed (see :class:`Slave`)."""
+        if self._component is not None and not self.failed:
+            self._fmu.freeInstance()
+            self._component = None
+
+    def set_inputs(self) -> None:
+        """Set the bound inputs (checked)."""
+        for fn, args, name, cast in self._sets:
+            if cast is not None:
+                np.copyto(*cast, casting="unsafe")
+            self._check(name, fn(*args))
+
+    def get_outputs(self) -> None:
+        """Read the bound outputs into their buffer (checked)."""
+        for fn, args, name, cast in self._gets:
+            self._check(name, fn(*args))
+            if cast is not None:
+                np.copyto(*cast, casting="unsafe")
+
+
+class Slave(CheckedCalls):
     """An instantiated FMU: typed parameter setting, bound input/output buffers."""
+
+    #: What the FMU says when it ends its own simulation.
+    END_FLAG = "fmi2Terminated"
 
     def __init__(self, name: str, md: ModelDescription, unzip_dir: Path) -> None:
         self.name = name
@@ -98,20 +148,6 @@ class Slave:
         #: since pythonfmu releases its Python object on a fatal error and a later
         #: fmi2FreeInstance crashes the process.
         self.failed = False
-
-    def _check(self, call: str, status: int) -> None:
-        if status > 1:
-            self.failed = True
-            raise SlaveError(self.name, call, status, self.time)
-
-    def _checked(self, call: str, fn, *args):
-        """``fn(*args)`` (an fmpy call), its exception turned into a SlaveError."""
-        try:
-            return fn(*args)
-        except Exception as exc:  # fmpy raises FMICallException with the status
-            status = getattr(exc, "status", 3)
-            self.failed = True
-            raise SlaveError(self.name, call, status, self.time) from exc
 
     # -- life cycle ---------------------------------------------------------------
     def instantiate(self, start: float, stop: float, tolerance: float | None = None) -> None:
@@ -140,11 +176,6 @@ class Slave:
     def terminate(self) -> None:
         self._checked("fmi2Terminate", self._fmu.terminate)
 
-    def free(self) -> None:
-        if self._component is not None and not self.failed:
-            self._fmu.freeInstance()
-            self._component = None
-
     def ended_itself(self) -> float | None:
         """After a step returned fmi2Discard: the FMU's ``fmi2LastSuccessfulTime`` (s)
         if it reports ``fmi2Terminated`` (it ended its own simulation, a normal end in
@@ -159,6 +190,21 @@ class Slave:
     def get_real(self, vrs: Sequence[int]) -> list[float]:
         """Unbuffered read (initialization, analysis), checked."""
         return self._checked("fmi2GetReal", self._fmu.getReal, list(vrs))
+
+    def read(self, var) -> float | int | bool:
+        """The value of the variable ``var`` (Real, Integer, Enumeration, Boolean) now."""
+        call = CALL_KIND[var.type]
+        return self._checked(f"fmi2Get{call}({var.name})", getattr(self._fmu, f"get{call}"), [var.valueReference])[0]
+
+    def write(self, var, value) -> None:
+        """Set the variable ``var`` (Real, Integer, Enumeration, Boolean) between steps."""
+        call = CALL_KIND[var.type]
+        kind = {"Real": float, "Integer": int, "Boolean": bool}[call]
+        self._checked(f"fmi2Set{call}({var.name})", getattr(self._fmu, f"set{call}"), [var.valueReference], [kind(value)])
+
+    def step_call(self, h: float) -> str:
+        """The name of a step over ``h`` seconds, for its errors."""
+        return f"fmi2DoStep(h = {h:.9g} s)"
 
     # -- the stepping path --------------------------------------------------------
     def bind(self, input_vrs: Sequence[int], input_kinds: Sequence[str], inputs: np.ndarray,
@@ -206,21 +252,7 @@ class Slave:
         self.time, self.failed = time, True
         raise SlaveError(self.name, call, status, time)
 
-    def set_inputs(self) -> None:
-        """Set the bound inputs (checked)."""
-        for fn, args, name, cast in self._sets:
-            if cast is not None:
-                np.copyto(*cast, casting="unsafe")
-            self._check(name, fn(*args))
-
-    def get_outputs(self) -> None:
-        """Read the bound outputs into their buffer (checked)."""
-        for fn, args, name, cast in self._gets:
-            self._check(name, fn(*args))
-            if cast is not None:
-                np.copyto(*cast, casting="unsafe")
-
     def do_step(self, t: float, h: float) -> None:
         """One checked ``fmi2DoStep`` from t over h seconds."""
         self.time = t  # errors name the communication point the step started at
-        self._check(f"fmi2DoStep(h = {h:.9g} s)", self._do_step(self._component, t, h, 1))
+        self._check(self.step_call(h), self._do_step(self._component, t, h, 1))

@@ -44,6 +44,7 @@ from teleopmodels.timebase import to_seconds
 from . import archives
 from .files import write_atomically
 from .scenario import ScenarioError, System, from_document, parse_json
+from .variables import INTEGER_RANGES
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -67,6 +68,17 @@ def _q(ns: str, tag: str) -> str:
     return f"{{{ns}}}{tag}"
 
 
+def ssp_kind(kind: str) -> str:
+    """The SSP 1.0 type (``ssc:`` connector, ``ssv:`` parameter) of the master's type
+    ``kind``: FMI 3.0's Float32 is a Real, its integers Integers, its Binary written as
+    a String of hexadecimal digits (SSP 1.0 has no more)."""
+    if kind == "Float32":
+        return "Real"
+    if kind in INTEGER_RANGES:
+        return "Integer"
+    return "String" if kind == "Binary" else kind
+
+
 def value_text(kind: str, value) -> str:
     """A parameter value as SSP and fmucontainer write it: ``true``/``false``, the
     shortest round-trip form of a Real, the integer or string itself."""
@@ -87,10 +99,10 @@ def system_structure(system: System, packed: dict[Path, str] | None = None) -> b
         comp = ET.SubElement(elements, _q(SSD, "Component"), name=inst.name,
                              type="application/x-fmu-sharedlibrary", source=f"resources/{packed[inst.fmu]}")
         connectors = ET.SubElement(comp, _q(SSD, "Connectors"))
-        for var in inst.md.modelVariables:
+        for var in inst.variables.values():  # FMI 3.0 arrays by element, as connections name them
             if var.causality in ("input", "output"):
                 conn = ET.SubElement(connectors, _q(SSD, "Connector"), name=var.name, kind=var.causality)
-                kind = ET.SubElement(conn, _q(SSC, var.type))  # units stay in the FMU: SSP would need ssd:Units
+                kind = ET.SubElement(conn, _q(SSC, ssp_kind(var.type)))  # units stay in the FMU: SSP would need ssd:Units
                 if var.type == "Enumeration":
                     kind.set("name", var.declaredType.name if var.declaredType else var.name)
         if inst.parameters:
@@ -100,6 +112,7 @@ def system_structure(system: System, packed: dict[Path, str] | None = None) -> b
             params = ET.SubElement(pset, _q(SSV, "Parameters"))
             for pname, (kind, _, value) in inst.parameters.items():
                 p = ET.SubElement(params, _q(SSV, "Parameter"), name=pname)
+                kind = ssp_kind(kind)
                 if kind == "Enumeration":  # by value: libcosim and ecos read no ssv:Enumeration (docs/interop.md)
                     kind = "Integer"
                 ET.SubElement(p, _q(SSV, kind), value=value_text(kind, value))

@@ -35,6 +35,7 @@ from .execution import Execution, settable
 from .loops import pacing
 from .runner import _missing_as_null, columns, table_recorder
 from .scenario import ticks as to_ticks
+from .variables import NUMBER_TYPES, decoded, is_fmi3
 
 
 @dataclass
@@ -131,13 +132,10 @@ class Simulation:
         instance, var = self._variable(name)
         index = self._algorithm.layout.index
         if name in index:
-            return float(self._execution.values[index[name]])
-        fmu = self._execution.slaves[instance]._fmu
-        getter = {"Real": fmu.getReal, "Integer": fmu.getInteger, "Enumeration": fmu.getInteger,
-                  "Boolean": fmu.getBoolean}.get(var.type)
-        if getter is None:
-            raise TypeError(f"'{name}' is a {var.type}: get reads Real, Integer, Enumeration and Boolean variables")
-        return getter([var.valueReference])[0]
+            return decoded(self._execution.values[index[name]:index[name] + 1], var.type)[0].item()
+        if var.type not in NUMBER_TYPES:
+            raise TypeError(f"'{name}' is a {var.type}: get reads variables of a number type")
+        return self._execution.slaves[instance].read(var)
 
     def set(self, name: str, value: float | int | bool | str) -> None:
         """Write an unconnected input or a tunable parameter before the next step (an
@@ -154,6 +152,9 @@ class Simulation:
     def save_state(self) -> SavedState:
         """The state of the whole system now (see the module doc)."""
         self._alive()
+        fmi3 = [n for n, inst in self.system.instances.items() if is_fmi3(inst.md)]
+        if fmi3:
+            raise RuntimeError(f"{', '.join(fmi3)} is an FMI 3.0 instance: saved states are FMI 2.0 only")
         cannot = [n for n, inst in self.system.instances.items() if not inst.md.coSimulation.canGetAndSetFMUstate]
         if cannot:
             raise RuntimeError(f"{', '.join(cannot)} cannot get and set its FMU state (canGetAndSetFMUstate)")

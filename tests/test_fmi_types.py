@@ -210,7 +210,7 @@ def test_capabilities_this_master_cannot_meet_are_refused(tmp_path, probes, inst
 
 
 @pytest.mark.parametrize("connection, message", [
-    (["a.y_real", "b.k_in"], "a different type, and only an Integer, Enumeration or Boolean output converts"),
+    (["a.y_real", "b.k_in"], "a different type, and only an output of Integer, Enumeration, Boolean, Float32"),
     (["a.y_int", "b.u"], 'a different type: add {"convert": true} to pass its value as a Real'),
     (["a.y_int", "b.k_in", {"convert": True}], "convert is only for"),
     (["a.label", "b.u"], "String values are not connected"),
@@ -249,7 +249,7 @@ def test_a_connected_input_takes_no_start_value_and_strings_are_not_recorded(tmp
     doc["recording"] = {"variables": ["a.label"]}
     file.write_text(json.dumps(doc))
     code, err = _run(file, tmp_path / "out")
-    assert code == 2 and "'a.label' matches only String outputs (a.label), which are not recorded" in err, err
+    assert code == 2 and "'a.label' matches only String or Binary outputs (a.label), which are not recorded" in err, err
 
 
 def test_names_with_commas_and_quotes_read_back_whole_in_every_format(tmp_path):

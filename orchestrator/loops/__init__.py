@@ -53,12 +53,12 @@ NEVER = (1 << 63) - 1
 
 class ModelTerminated(Exception):
     """An FMU ended its own simulation: a step returned fmi2Discard and the FMU reports
-    ``fmi2Terminated``. Not an error: the run ends at the communication point before
+    ``fmi2Terminated`` (FMI 3.0: ``terminateSimulation``, the ``flag`` named). Not an error: the run ends at the communication point before
     that step (``instance``, its ``fmi2LastSuccessfulTime`` ``last_successful_time``
     (s), and the time ``t`` (s) the step started at)."""
 
-    def __init__(self, instance: str, last_successful_time: float, t: float) -> None:
-        super().__init__(f"{instance} ended its simulation (fmi2Terminated) at t = {last_successful_time:.9g} s; "
+    def __init__(self, instance: str, last_successful_time: float, t: float, flag: str = "fmi2Terminated") -> None:
+        super().__init__(f"{instance} ended its simulation ({flag}) at t = {last_successful_time:.9g} s; "
                          f"the run ends at the communication point before, t = {t:.9g} s")
         self.instance, self.last_successful_time, self.t = instance, last_successful_time, t
 

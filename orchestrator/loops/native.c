@@ -15,6 +15,7 @@
  */
 #define _POSIX_C_SOURCE 200112L /* clock_gettime, clock_nanosleep */
 #include <math.h>
+#include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <string.h>
@@ -25,8 +26,28 @@
 
 typedef int (*Transfer)(void *component, const unsigned *vr, size_t n, void *values);
 typedef int (*DoStep)(void *component, double t, double h, int no_set_prior_state);
+/* FMI 3.0: the transfers take the number of values beside the number of value references */
+typedef int (*Transfer3)(void *instance, const unsigned *vr, size_t n_vr, void *values, size_t n_values);
+typedef int (*DoStep3)(void *instance, double t, double h, bool no_set_prior_state, bool *event_handling_needed,
+                       bool *terminate, bool *early_return, double *last_successful_time);
+typedef int (*Call3)(void *instance);
+typedef int (*Update3)(void *instance, bool *need_update, bool *terminate, bool *nominals_changed,
+                       bool *values_changed, bool *next_defined, double *next_time);
 
-enum { OP_FILL, OP_CAST_IN, OP_SET, OP_STEP, OP_GET, OP_CAST_OUT };
+enum { OP_FILL, OP_CAST_IN, OP_SET, OP_STEP, OP_GET, OP_CAST_OUT, OP_SET3, OP_STEP3, OP_GET3 };
+/* The element type of a cast's typed buffer (the other side is the float64 value vector). */
+enum { CT_INT32, CT_FLOAT32, CT_INT8, CT_UINT8, CT_INT16, CT_UINT16, CT_UINT32, CT_INT64, CT_BOOL };
+
+/* What an FMI 3.0 step said: the layout of orchestrator.slave3.StepFlags, whose module
+ * doc says what the master does with it; `why` as its constants. */
+enum { WHY_STATUS, WHY_TERMINATED, WHY_EARLY, WHY_EVENT_MODE, WHY_UPDATE, WHY_STEP_MODE };
+#define MAX_UPDATES 100
+typedef struct {
+    void *enter_event_mode, *update_discrete_states, *enter_step_mode;
+    int32_t event_mode, why;
+    bool event, terminate, early;
+    double last;
+} Step3;
 
 /* Real-time pacing: the layout and the rules of orchestrator/loops/pacing.py. */
 #define PACE_FLOOR 1e-7
@@ -53,8 +74,11 @@ typedef struct {
     void *component;  /* SET, GET, STEP */
     const unsigned *vr;
     size_t n;         /* values moved */
-    void *target;     /* FILL, CAST_OUT: double *; CAST_IN: int32_t *; SET, GET: the call's buffer */
-    const void *source; /* FILL: intptr_t indices into values; CAST_IN: double *; CAST_OUT: int32_t * */
+    void *target;     /* FILL, CAST_OUT: double *; CAST_IN: the typed buffer; SET, GET: the call's buffer;
+                         STEP3: its Step3 */
+    const void *source; /* FILL: intptr_t indices into values; CAST_IN: double *; CAST_OUT: the typed buffer */
+    size_t n_values;  /* SET3, GET3: the values moved (n: the value references) */
+    int32_t ctype;    /* CAST_IN, CAST_OUT: the typed buffer's element type (CT_*) */
 } Op;
 
 typedef struct {
@@ -187,6 +211,93 @@ static int at_or_after(double seconds, int64_t *out)
     return 1;
 }
 
+/* dst[i] = src[i] into the typed buffer, as numpy's unsafe cast does it. */
+static void cast_in(void *target, const double *src, size_t n, int ctype)
+{
+    for (size_t i = 0; i < n; ++i) {
+        switch (ctype) {
+        case CT_INT32: ((int32_t *)target)[i] = (int32_t)src[i]; break;
+        case CT_FLOAT32: ((float *)target)[i] = (float)src[i]; break;
+        case CT_INT8: ((int8_t *)target)[i] = (int8_t)src[i]; break;
+        case CT_UINT8: ((uint8_t *)target)[i] = (uint8_t)src[i]; break;
+        case CT_INT16: ((int16_t *)target)[i] = (int16_t)src[i]; break;
+        case CT_UINT16: ((uint16_t *)target)[i] = (uint16_t)src[i]; break;
+        case CT_UINT32: ((uint32_t *)target)[i] = (uint32_t)src[i]; break;
+        case CT_INT64: ((int64_t *)target)[i] = (int64_t)src[i]; break;
+        case CT_BOOL: ((bool *)target)[i] = src[i] != 0; break;
+        }
+    }
+}
+
+/* dst[i] = src[i] out of the typed buffer (exact: every such value is a double). */
+static void cast_out(double *dst, const void *source, size_t n, int ctype)
+{
+    for (size_t i = 0; i < n; ++i) {
+        switch (ctype) {
+        case CT_INT32: dst[i] = (double)((const int32_t *)source)[i]; break;
+        case CT_FLOAT32: dst[i] = (double)((const float *)source)[i]; break;
+        case CT_INT8: dst[i] = (double)((const int8_t *)source)[i]; break;
+        case CT_UINT8: dst[i] = (double)((const uint8_t *)source)[i]; break;
+        case CT_INT16: dst[i] = (double)((const int16_t *)source)[i]; break;
+        case CT_UINT16: dst[i] = (double)((const uint16_t *)source)[i]; break;
+        case CT_UINT32: dst[i] = (double)((const uint32_t *)source)[i]; break;
+        case CT_INT64: dst[i] = (double)((const int64_t *)source)[i]; break;
+        case CT_BOOL: dst[i] = ((const bool *)source)[i] ? 1.0 : 0.0; break;
+        }
+    }
+}
+
+/* fmi3DoStep and what its flags ask (orchestrator.slave3): the status, or fmi3Discard
+ * for a model that ended itself, fmi3Error for an early return. */
+static int step3(const Op *op, double t, double h)
+{
+    Step3 *s = (Step3 *)op->target;
+    s->why = WHY_STATUS;
+    int status = ((DoStep3)op->fn)(op->component, t, h, true, &s->event, &s->terminate, &s->early, &s->last);
+    if (status > FMI2_WARNING)
+        return status;
+    if (s->early) {
+        s->why = WHY_EARLY;
+        return 3;
+    }
+    if (s->terminate) {
+        s->why = WHY_TERMINATED;
+        return 2;
+    }
+    if (!(s->event && s->event_mode))
+        return status;
+    s->last = t + h;
+    status = ((Call3)s->enter_event_mode)(op->component);
+    if (status > FMI2_WARNING) {
+        s->why = WHY_EVENT_MODE;
+        return status;
+    }
+    bool need = false, term = false, nominals, changed, defined;
+    double next;
+    int k;
+    for (k = 0; k < MAX_UPDATES; ++k) {
+        status = ((Update3)s->update_discrete_states)(op->component, &need, &term, &nominals, &changed, &defined, &next);
+        if (status > FMI2_WARNING) {
+            s->why = WHY_UPDATE;
+            return status;
+        }
+        if (term) {
+            s->why = WHY_TERMINATED;
+            return 2;
+        }
+        if (!need)
+            break;
+    }
+    if (k == MAX_UPDATES) {
+        s->why = WHY_UPDATE;
+        return 3;
+    }
+    status = ((Call3)s->enter_step_mode)(op->component);
+    if (status > FMI2_WARNING)
+        s->why = WHY_STEP_MODE;
+    return status;
+}
+
 static int fail(Loop *L, int64_t op, int status, double t, double h)
 {
     L->failed_op = op;
@@ -214,20 +325,27 @@ static int one_step(Loop *L, int64_t next)
                 dst[i] = values[idx[i]];
             continue;
         }
-        case OP_CAST_IN: {
-            int32_t *dst = (int32_t *)op->target;
-            const double *src = (const double *)op->source;
-            for (size_t i = 0; i < op->n; ++i)
-                dst[i] = (int32_t)src[i];
+        case OP_CAST_IN:
+            cast_in(op->target, (const double *)op->source, op->n, op->ctype);
             continue;
-        }
-        case OP_CAST_OUT: {
-            double *dst = (double *)op->target;
-            const int32_t *src = (const int32_t *)op->source;
-            for (size_t i = 0; i < op->n; ++i)
-                dst[i] = (double)src[i];
+        case OP_CAST_OUT:
+            cast_out((double *)op->target, op->source, op->n, op->ctype);
             continue;
-        }
+        case OP_SET3:
+            status = ((Transfer3)op->fn)(op->component, op->vr, op->n, op->target, op->n_values);
+            if (status > FMI2_WARNING)
+                return fail(L, k, status, t, h);
+            break;
+        case OP_STEP3:
+            status = step3(op, t, h);
+            if (status > FMI2_WARNING)
+                return fail(L, k, status, t, h);
+            break;
+        case OP_GET3:
+            status = ((Transfer3)op->fn)(op->component, op->vr, op->n, op->target, op->n_values);
+            if (status > FMI2_WARNING)
+                return fail(L, k, status, t + h, h);
+            break;
         case OP_SET:
             status = ((Transfer)op->fn)(op->component, op->vr, op->n, op->target);
             if (status > FMI2_WARNING)

@@ -33,7 +33,10 @@ FOLDER: Path | None = None
 def _folder() -> Path:
     return FOLDER if FOLDER is not None else cache.root() / "native"
 #: The C loop's operation kinds (``enum`` in native.c).
-FILL, CAST_IN, SET, STEP, GET, CAST_OUT = range(6)
+FILL, CAST_IN, SET, STEP, GET, CAST_OUT, SET3, STEP3, GET3 = range(9)
+#: The element types of a cast's typed buffer (``CT_*`` in native.c), by numpy dtype.
+CAST_TYPES = {np.dtype(t): k for k, t in enumerate(("int32", "float32", "int8", "uint8", "int16", "uint16", "uint32",
+                                                    "int64", "bool"))}
 #: What ``teleop_steps`` returns.
 GOING, STOPPED, HALTED, FAILED, BEHIND, PAUSED = range(6)
 
@@ -41,7 +44,8 @@ GOING, STOPPED, HALTED, FAILED, BEHIND, PAUSED = range(6)
 class _Op(ctypes.Structure):
     _fields_ = [("kind", ctypes.c_int32), ("slave", ctypes.c_int32), ("fn", ctypes.c_void_p),
                 ("component", ctypes.c_void_p), ("vr", ctypes.c_void_p), ("n", ctypes.c_size_t),
-                ("target", ctypes.c_void_p), ("source", ctypes.c_void_p)]
+                ("target", ctypes.c_void_p), ("source", ctypes.c_void_p), ("n_values", ctypes.c_size_t),
+                ("ctype", ctypes.c_int32)]
 
 
 class _Loop(ctypes.Structure):
@@ -162,19 +166,27 @@ def _ops(plan) -> tuple[ctypes.Array, list[tuple], list[str]]:
             ops.append(_Op(FILL, -1, None, None, None, len(idx), buf.ctypes.data, idx.ctypes.data))
             who.append((FILL, None, ""))
         for dst, src in casts_in:
-            ops.append(_Op(CAST_IN, -1, None, None, None, len(dst), dst.ctypes.data, src.ctypes.data))
+            ops.append(_Op(CAST_IN, -1, None, None, None, len(dst), dst.ctypes.data, src.ctypes.data,
+                           ctype=CAST_TYPES[dst.dtype]))
             who.append((CAST_IN, None, ""))
-        for fn, (comp, vr, n, buf), name, slave in sets:
-            ops.append(_Op(SET, index(slave), _address(fn), comp, ctypes.addressof(vr), n, _address(buf), None))
+        for fn, (comp, vr, n, buf, *n_values), name, slave in sets:  # FMI 3.0: the number of values too
+            ops.append(_Op(SET3 if n_values else SET, index(slave), _address(fn), comp, ctypes.addressof(vr), n,
+                           _address(buf), None, *n_values))
             who.append((SET, slave, name))
         for fn, comp, slave in steps:
-            ops.append(_Op(STEP, index(slave), _address(fn), comp, None, 0, None, None))
-            who.append((STEP, slave, "fmi2DoStep"))
-        for fn, (comp, vr, n, buf), name, slave in gets:
-            ops.append(_Op(GET, index(slave), _address(fn), comp, ctypes.addressof(vr), n, _address(buf), None))
+            if getattr(fn, "__self__", None) is slave:  # an FMI 3.0 step (not a dry run's C no-op)
+                do_step, flags = slave.step_function()
+                ops.append(_Op(STEP3, index(slave), _address(do_step), comp, None, 0, ctypes.addressof(flags), None))
+            else:
+                ops.append(_Op(STEP, index(slave), _address(fn), comp, None, 0, None, None))
+            who.append((STEP, slave, "step"))
+        for fn, (comp, vr, n, buf, *n_values), name, slave in gets:
+            ops.append(_Op(GET3 if n_values else GET, index(slave), _address(fn), comp, ctypes.addressof(vr), n,
+                           _address(buf), None, *n_values))
             who.append((GET, slave, name))
         for dst, src in casts_out:
-            ops.append(_Op(CAST_OUT, -1, None, None, None, len(dst), dst.ctypes.data, src.ctypes.data))
+            ops.append(_Op(CAST_OUT, -1, None, None, None, len(dst), dst.ctypes.data, src.ctypes.data,
+                           ctype=CAST_TYPES[src.dtype]))
             who.append((CAST_OUT, None, ""))
     return (_Op * len(ops))(*ops), who, names
 

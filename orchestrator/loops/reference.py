@@ -17,17 +17,18 @@ from teleopmodels.timebase import TICKS_PER_SECOND, ticks_at_or_after
 
 from . import BLOCK, Block, ModelTerminated, Stepping, pacing
 
-#: The FMI 2.0 status fmi2Discard: a step not done, or (with fmi2Terminated) a model's end.
-FMI2_DISCARD = 2
+#: The status Discard (fmi2Discard, fmi3Discard): a step not done, or a model's end
+#: (FMI 2.0: with fmi2Terminated; FMI 3.0: ``terminateSimulation``, :mod:`..slave3`).
+DISCARD = 2
 
 
 def step_failed(slave, status: int, t: float, h: float) -> None:
-    """Raise what a failed ``fmi2DoStep`` of ``slave`` from ``t`` over ``h`` (s) means:
-    the model's own end (:class:`ModelTerminated`), or an error."""
-    last = slave.ended_itself() if status == FMI2_DISCARD else None
+    """Raise what a failed step of ``slave`` from ``t`` over ``h`` (s) means: the
+    model's own end (:class:`ModelTerminated`), or an error."""
+    last = slave.ended_itself() if status == DISCARD else None
     if last is not None:
-        raise ModelTerminated(slave.name, last, t)
-    slave.fail(f"fmi2DoStep(h = {h:.9g} s)", status, t)
+        raise ModelTerminated(slave.name, last, t, slave.END_FLAG)
+    slave.fail(slave.step_call(h), status, t)
 
 
 def run(plan, values: np.ndarray, s: Stepping, block: Block) -> None:

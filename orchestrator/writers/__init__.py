@@ -38,8 +38,9 @@ import numpy as np
 @dataclass(frozen=True)
 class Column:
     """One recorded FMU output: ``instance.variable``, its unit ("" if none), its
-    description, its causality and its FMI type (Real, Integer, Enumeration or
-    Boolean: the values of the last three are whole numbers, Booleans 0 or 1), from
+    description, its causality, its type (the master's name, :mod:`..variables`: Real,
+    Integer, Enumeration, Boolean, and FMI 3.0's Float32, Int8 ... UInt64; all but Real
+    and Float32 whole numbers, Booleans 0 or 1) and its display unit ("" if none), from
     the FMU's model description."""
 
     name: str
@@ -47,6 +48,13 @@ class Column:
     description: str
     causality: str
     type: str = "Real"
+    display_unit: str = ""
+
+    def values(self, entries: np.ndarray) -> np.ndarray:
+        """This column's entries of the value vector (float64) as numbers of its type
+        (Enumerations as int32, as FMI 2.0 has them)."""
+        from ..variables import decoded
+        return decoded(entries, "Integer" if self.type == "Enumeration" else self.type)
 
 
 class Writer(Protocol):

@@ -41,15 +41,17 @@ class CsvWriter:
         self._whole: list[int] = []  # the columns (time first) written as whole numbers
 
     def open(self, columns: Sequence[Column], metadata: Mapping[str, str]) -> None:
-        self._whole = [j + 1 for j, c in enumerate(columns) if c.type != "Real"]
+        # a 64-bit integer is read from its entry's bytes, every other whole number converted
+        self._whole = [(j + 1, c) for j, c in enumerate(columns) if c.type not in ("Real", "Float32")]
         self._file = GrowingFile(self.path)
         self._file.append((",".join(header_field(n) for n in ["time"] + [c.name for c in columns]) + "\n").encode())
 
     def write(self, ticks: np.ndarray, values: np.ndarray) -> None:
         rows = np.column_stack([to_seconds(ticks), values]).tolist()
-        for row in rows if self._whole else ():
-            for j in self._whole:
-                row[j] = int(row[j])
+        whole = [(j, c.values(values[:, j - 1]).astype(object).tolist()) for j, c in self._whole]
+        for k, row in enumerate(rows if whole else ()):
+            for j, column in whole:
+                row[j] = int(column[k])
         self._file.append("".join(",".join(map(repr, row)) + "\n" for row in rows).encode())
 
     def flush(self) -> None:

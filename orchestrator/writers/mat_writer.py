@@ -43,10 +43,6 @@ def matlab_name(name: str, taken: set[str]) -> str:
     return candidate
 
 
-#: How each FMI type is stored (MATLAB's int32 and logical for the whole-number ones).
-_MAT_TYPES = {"Real": np.float64, "Integer": np.int32, "Enumeration": np.int32, "Boolean": np.bool_}
-
-
 #: The 116 bytes of descriptive text a MAT 5 file begins with (scipy writes the date).
 HEADER = b"MATLAB 5.0 MAT-file, written by teleop-cosim".ljust(116, b" ")
 
@@ -84,13 +80,14 @@ class MatWriter:
         fields = [matlab_name(c.name, taken) for c in self._columns]
         content = {
             "time": time.reshape(-1, 1), "ticks": ticks.reshape(-1, 1),
-            "signals": {f: data[:, j].reshape(-1, 1).astype(_MAT_TYPES[c.type])
-                        for j, (f, c) in enumerate(zip(fields, self._columns))},
+            "signals": {f: c.values(data[:, j]).reshape(-1, 1) for j, (f, c) in enumerate(zip(fields, self._columns))},
             "units": {f: c.unit for f, c in zip(fields, self._columns)},
             "names": {f: c.name for f, c in zip(fields, self._columns)},
             "run": self._run,
             "resolved": self._resolved,
         }
+        if any(c.display_unit for c in self._columns):  # only then: the files of the others stay as they were
+            content["display_units"] = {f: c.display_unit for f, c in zip(fields, self._columns)}
         from scipy.io import savemat  # here, not at import: every command loads the registry
 
         with replacing(self.path) as tmp:

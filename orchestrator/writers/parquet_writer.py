@@ -50,11 +50,11 @@ class ParquetWriter:
 
         fields = [pa.field("ticks", pa.int64(), nullable=False, metadata={"unit": "ns", "description": "simulation time in 1 ns ticks"}),
                   pa.field("time", pa.float64(), nullable=False, metadata={"unit": "s", "description": "simulation time"})]
-        types = {"Real": pa.float64(), "Integer": pa.int32(), "Enumeration": pa.int32(), "Boolean": pa.bool_()}
-        fields += [pa.field(c.name, types[c.type], nullable=False,
+        fields += [pa.field(c.name, pa.from_numpy_dtype(c.values(np.zeros(1)).dtype), nullable=False,
                             metadata={"unit": c.unit, "description": c.description, "causality": c.causality,
-                                      "type": c.type})
+                                      "type": c.type, **({"display_unit": c.display_unit} if c.display_unit else {})})
                    for c in columns]
+        self._columns = list(columns)
         self._schema = pa.schema(fields, metadata=dict(metadata))
         if self.parts.is_symlink() or self.parts.is_file():
             self.parts.unlink()
@@ -67,7 +67,7 @@ class ParquetWriter:
 
         arrays = [pa.array(ticks, pa.int64()), pa.array(to_seconds(ticks), pa.float64())]
         types = self._schema.types[2:]
-        arrays += [pa.array(values[:, j].astype(types[j].to_pandas_dtype()), types[j]) for j in range(values.shape[1])]
+        arrays += [pa.array(c.values(values[:, j]), types[j]) for j, c in enumerate(self._columns)]
         part = self.parts / f"part-{self._count:06d}.parquet"
         with replacing(part) as tmp:
             pq.write_table(pa.Table.from_arrays(arrays, schema=self._schema), tmp)
