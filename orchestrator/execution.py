@@ -86,8 +86,7 @@ class Execution:
                 target = self._workdir / f"{len(unzipped)}_{inst.fmu.stem}"
                 unzipped[inst.fmu] = Path(extract(str(inst.fmu), str(target)))
                 isolation.claim(name, inst.fmu, unzipped[inst.fmu])
-            slave = Slave3(name, inst.md, unzipped[inst.fmu], inst.elements) if is_fmi3(inst.md) else \
-                Slave(name, inst.md, unzipped[inst.fmu])
+            slave = Slave3(inst, unzipped[inst.fmu]) if is_fmi3(inst.md) else Slave(name, inst.md, unzipped[inst.fmu])
             self.slaves[name] = slave
             slave.instantiate(to_seconds(ex.start), to_seconds(ex.stop), ex.tolerance)
             slave.set_parameters(inst.parameters)

@@ -70,14 +70,15 @@ _CALLBACKS.freeMemory = fmi2CallbackFreeMemoryTYPE(_libc.free)
 CALL_KIND = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean"}
 
 
-def _runs(vrs: Sequence[int], kinds: Sequence[str]):
-    """``(call kind, value references, start, stop)`` for each run of one call kind."""
-    runs, start = [], 0
+def runs(vrs: Sequence[int], kinds: Sequence[str], key: Mapping[str, str]):
+    """``(call kind, value references, start, stop)`` for each run of one call kind
+    (``key``: a variable type's call kind)."""
+    out, start = [], 0
     for i in range(1, len(vrs) + 1):
-        if i == len(vrs) or CALL_KIND[kinds[i]] != CALL_KIND[kinds[start]]:
-            runs.append((CALL_KIND[kinds[start]], list(vrs[start:i]), start, i))
+        if i == len(vrs) or key[kinds[i]] != key[kinds[start]]:
+            out.append((key[kinds[start]], list(vrs[start:i]), start, i))
             start = i
-    return runs
+    return out
 
 
 class CheckedCalls:
@@ -90,6 +91,25 @@ class CheckedCalls:
     failed: bool
     _sets: list[tuple]
     _gets: list[tuple]
+    #: A variable type's call kind: the runs of one call each that :meth:`bind` makes.
+    CALL_KEY: Mapping[str, str]
+
+    def bind(self, input_vrs: Sequence[int], input_kinds: Sequence[str], inputs: np.ndarray,
+             output_vrs: Sequence[int], output_kinds: Sequence[str], outputs: np.ndarray) -> None:
+        """Bind the connected inputs and the read outputs to float64 buffers.
+
+        ``outputs`` may be a contiguous view into the master's value vector, so that
+        ``get_outputs`` writes the values where the connections read them. The kinds
+        (the variables' types) come in runs of one call each (:attr:`CALL_KEY`);
+        ``_call`` makes each run's call and its buffer.
+        """
+        for buf in (inputs, outputs):
+            if buf.dtype != np.float64 or not buf.flags.c_contiguous:
+                raise ValueError("buffers must be contiguous float64 arrays")
+        key = self.CALL_KEY
+        self._sets = [self._call("Set", vrs, kind, inputs[a:b]) for kind, vrs, a, b in runs(input_vrs, input_kinds, key)]
+        self._gets = [self._call("Get", vrs, kind, outputs[a:b])
+                      for kind, vrs, a, b in runs(output_vrs, output_kinds, key)]
 
     def _check(self, call: str, status: int) -> None:
         if status > 1:
@@ -131,6 +151,7 @@ class Slave(CheckedCalls):
 
     #: What the FMU says when it ends its own simulation.
     END_FLAG = "fmi2Terminated"
+    CALL_KEY = CALL_KIND
 
     def __init__(self, name: str, md: ModelDescription, unzip_dir: Path) -> None:
         self.name = name
@@ -206,23 +227,7 @@ class Slave(CheckedCalls):
         """The name of a step over ``h`` seconds, for its errors."""
         return f"fmi2DoStep(h = {h:.9g} s)"
 
-    # -- the stepping path --------------------------------------------------------
-    def bind(self, input_vrs: Sequence[int], input_kinds: Sequence[str], inputs: np.ndarray,
-             output_vrs: Sequence[int], output_kinds: Sequence[str], outputs: np.ndarray) -> None:
-        """Bind the connected inputs and the read outputs to float64 buffers.
-
-        ``outputs`` may be a contiguous view into the master's value vector, so that
-        ``get_outputs`` writes the values where the connections read them. The kinds
-        (FMI types: Real, Integer, Enumeration, Boolean) come in runs of one call each;
-        values of the other types pass through int32 buffers, exactly (a float64 holds
-        every 32-bit Integer).
-        """
-        for buf in (inputs, outputs):
-            if buf.dtype != np.float64 or not buf.flags.c_contiguous:
-                raise ValueError("buffers must be contiguous float64 arrays")
-        self._sets = [self._call("Set", vrs, kind, inputs[a:b]) for kind, vrs, a, b in _runs(input_vrs, input_kinds)]
-        self._gets = [self._call("Get", vrs, kind, outputs[a:b]) for kind, vrs, a, b in _runs(output_vrs, output_kinds)]
-
+    # -- the stepping path (bind: the base's) ---------------------------------------
     def _call(self, verb: str, vrs: Sequence[int], kind: str, values: np.ndarray) -> tuple:
         """``(function, arguments, FMI call name, cast)`` for one typed run: the cast
         ``(destination, source)`` copies between ``values`` and the int32 buffer the

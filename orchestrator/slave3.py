@@ -30,14 +30,16 @@ from __future__ import annotations
 import ctypes
 import logging
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import TYPE_CHECKING, Mapping, Sequence
 
 import numpy as np
 from fmpy.fmi3 import FMU3Slave
-from fmpy.model_description import ModelDescription
 
 from .slave import FMU_LOG, CheckedCalls, SlaveError, clipped, _LEVEL
-from .variables import INTEGER_RANGES, Element, RAW_TYPES
+from .variables import INTEGER_RANGES, RAW_TYPES
+
+if TYPE_CHECKING:
+    from .scenario import Instance
 
 #: Longest run of discrete-state updates at one event before the run fails.
 MAX_UPDATES = 100
@@ -85,15 +87,20 @@ def _function(dll, name: str, argtypes: list, restype=ctypes.c_int):
 
 
 class Slave3(CheckedCalls):
-    """An instantiated FMI 3.0 FMU (see the module doc); the same methods as
-    :class:`.slave.Slave`. ``elements`` are the array elements among the instance's
-    variables (:mod:`.variables`)."""
+    """The instance ``inst`` of an FMI 3.0 FMU unzipped in ``unzip_dir`` (see the module
+    doc); the same methods as :class:`.slave.Slave`. Its variables, array elements and
+    start values are the instance's (:class:`.scenario.Instance`, :mod:`.variables`)."""
 
     END_FLAG = "terminateSimulation"
+    CALL_KEY = {kind: kind for kind in _CALLS}  # one call per type
 
-    def __init__(self, name: str, md: ModelDescription, unzip_dir: Path, elements: Mapping[str, Element]) -> None:
-        self.name, self.md, self._elements = name, md, dict(elements)
-        self._arrays = {v.name: v for v in md.modelVariables if v.dimensions}
+    def __init__(self, inst: "Instance", unzip_dir: Path) -> None:
+        self.name, self.md, self._inst = inst.name, inst.md, inst
+        md, name = inst.md, inst.name
+        self._elements = inst.elements
+        self._array_elements: dict[str, list[str]] = {}
+        for element_name, element in inst.elements.items():
+            self._array_elements.setdefault(element.array, []).append(element_name)
         self._fmu = FMU3Slave(guid=md.guid, unzipDirectory=str(unzip_dir),
                               modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
         dll, bool_p, double_p = self._fmu.dll, ctypes.POINTER(ctypes.c_bool), ctypes.POINTER(ctypes.c_double)
@@ -128,40 +135,25 @@ class Slave3(CheckedCalls):
         """Set start values ``{name: (type, value reference, value)}``: structural
         parameters first, in Configuration Mode; an array's elements in one call, those
         not given at the array's start values."""
-        structural = {n: v for n, v in values.items() if self.md_variable(n).causality == "structuralParameter"}
+        structural = {n: v for n, v in values.items() if self._inst.variables[n].causality == "structuralParameter"}
         if structural:
             self._checked("fmi3EnterConfigurationMode", self._fmu.enterConfigurationMode)
             self._set_all(structural)
             self._checked("fmi3ExitConfigurationMode", self._fmu.exitConfigurationMode)
         self._set_all({n: v for n, v in values.items() if n not in structural})
 
-    def md_variable(self, name: str):
-        """The model description's variable of ``name`` (an element: its array)."""
-        element = self._elements.get(name)
-        if element is not None:
-            return self._arrays[element.array]
-        return next(v for v in self.md.modelVariables if v.name == name)
-
     def _set_all(self, values: Mapping[str, tuple[str, int, object]]) -> None:
-        arrays: dict[str, tuple[str, int, list]] = {}
+        """Set ``values``; an array given by some elements is set whole, the others at
+        the instance's start values."""
+        arrays: dict[str, tuple[str, int]] = {}
         for name, (kind, vr, value) in values.items():
             element = self._elements.get(name)
             if element is None:
                 self._write(name, kind, vr, [value])
-                continue
-            if element.array not in arrays:
-                arrays[element.array] = (kind, vr, self._starts(element, kind))
-            arrays[element.array][2][element.index] = value
-        for array, (kind, vr, elements) in arrays.items():
-            self._write(array, kind, vr, elements)
-
-    def _starts(self, element: Element, kind: str) -> list:
-        """An array's start values, one per element (as the model description has them)."""
-        var = self._arrays[element.array]
-        words = var.start.split() if isinstance(var.start, str) else ["0"]
-        words = words * element.size if len(words) == 1 else words
-        convert = float if kind in ("Real", "Float32") else (lambda w: w in ("true", "1")) if kind == "Boolean" else int
-        return [convert(w) for w in words[:element.size]]
+            else:
+                arrays[element.array] = (kind, vr)
+        for array, (kind, vr) in arrays.items():
+            self._write(array, kind, vr, [self._inst.value(n) for n in self._array_elements[array]])
 
     def _write(self, name: str, kind: str, vr: int, values: list) -> None:
         """Set one variable (an array: all its elements) by the typed fmpy call."""
@@ -211,17 +203,6 @@ class Slave3(CheckedCalls):
         self._write(var.name, var.type, var.valueReference, [value])
 
     # -- the stepping path --------------------------------------------------------------
-    def bind(self, input_vrs: Sequence[int], input_kinds: Sequence[str], inputs: np.ndarray,
-             output_vrs: Sequence[int], output_kinds: Sequence[str], outputs: np.ndarray) -> None:
-        """Bind the connected inputs and the read outputs (in the layout's order: runs of
-        one type, an array's elements together) to float64 buffers, as
-        :meth:`.slave.Slave.bind`."""
-        for buf in (inputs, outputs):
-            if buf.dtype != np.float64 or not buf.flags.c_contiguous:
-                raise ValueError("buffers must be contiguous float64 arrays")
-        self._sets = [self._call("Set", vrs, kind, inputs[a:b]) for kind, vrs, a, b in _runs(input_vrs, input_kinds)]
-        self._gets = [self._call("Get", vrs, kind, outputs[a:b]) for kind, vrs, a, b in _runs(output_vrs, output_kinds)]
-
     def _call(self, verb: str, vrs: Sequence[int], kind: str, values: np.ndarray) -> tuple:
         """``(function, arguments, FMI call name, cast)`` for one typed run; the
         arguments are ``(instance, value references, their number, buffer, values)``."""
@@ -316,16 +297,6 @@ class Slave3(CheckedCalls):
         status = self._step(self._component, t, h, 1)
         if status > 1:
             self.fail(self.step_call(h), status, t)
-
-
-def _runs(vrs: Sequence[int], kinds: Sequence[str]):
-    """``(master type, value references, start, stop)`` for each run of one type."""
-    runs, start = [], 0
-    for i in range(1, len(vrs) + 1):
-        if i == len(vrs) or kinds[i] != kinds[start]:
-            runs.append((kinds[start], list(vrs[start:i]), start, i))
-            start = i
-    return runs
 
 
 def _typed(kind: str, value):
