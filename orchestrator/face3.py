@@ -19,10 +19,9 @@ from .packaging import description_of, package_c
 #: FMI 2.0 type element -> FMI 3.0 variable element.
 _TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "Enumeration": "Enumeration",
           "String": "String"}
-#: The CoSimulation attributes FMI 3.0 keeps (its spelling where it changed).
-_FLAGS = {"modelIdentifier": "modelIdentifier", "needsExecutionTool": "needsExecutionTool",
-          "canHandleVariableCommunicationStepSize": "canHandleVariableCommunicationStepSize",
-          "canBeInstantiatedOnlyOncePerProcess": "canBeInstantiatedOnlyOncePerProcess",
+#: The CoSimulation attributes FMI 3.0 keeps, with its spelling where it changed.
+_FLAGS = {**{k: k for k in ("modelIdentifier", "needsExecutionTool", "canHandleVariableCommunicationStepSize",
+                            "canBeInstantiatedOnlyOncePerProcess")},
           "canGetAndSetFMUstate": "canGetAndSetFMUState", "canSerializeFMUstate": "canSerializeFMUState"}
 
 
@@ -45,8 +44,7 @@ def fmi3_description(fmi2_xml: str) -> str:
             inner = simple[0]
             kind = "EnumerationType" if inner.tag == "Enumeration" else f"{_TYPES[inner.tag]}Type"
             element = ET.SubElement(defs, kind, {"name": simple.get("name"), **(
-                {"description": simple.get("description")} if simple.get("description") else {}),
-                **{k: v for k, v in inner.attrib.items()}})
+                {"description": simple.get("description")} if simple.get("description") else {}), **inner.attrib})
             for item in inner:
                 element.append(item)
     experiment = old.find("DefaultExperiment")

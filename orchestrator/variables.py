@@ -93,7 +93,8 @@ def _element_name(name: str, index: tuple[int, ...]) -> str:
     return f"{name}[{','.join(str(i + 1) for i in index)}]"
 
 
-def scalars(md: ModelDescription, sizes: Mapping[str, int] = {}) -> tuple[dict[str, ModelVariable], dict[str, Element]]:
+def scalars(md: ModelDescription, sizes: Mapping[str, int] | None = None) -> tuple[dict[str, ModelVariable],
+                                                                                  dict[str, Element]]:
     """The variables of ``md`` by the names the master uses, and the array elements
     among them (none for FMI 2.0); ``sizes`` are the structural parameters the scenario
     sets (name -> value)."""
@@ -106,7 +107,7 @@ def scalars(md: ModelDescription, sizes: Mapping[str, int] = {}) -> tuple[dict[s
         if not var.dimensions:
             variables[var.name] = var if kind == var.type else attrs.evolve(var, type=kind)
             continue
-        dims = shape(var, sizes)
+        dims = shape(var, sizes or {})
         size = 1
         for d in dims:
             size *= d

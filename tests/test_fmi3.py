@@ -8,6 +8,7 @@ reports the step size (fmpy's steps carry its floating-point time's rounding).
 """
 from __future__ import annotations
 
+import csv
 import json
 import subprocess
 import sys
@@ -52,7 +53,6 @@ def _run(file: Path, out: Path, *extra: str) -> tuple[int, str]:
 
 
 def _csv(path: Path) -> dict[str, list[str]]:
-    import csv
     with path.open() as f:
         rows = list(csv.reader(f))
     return {name: [row[j] for row in rows[1:]] for j, name in enumerate(rows[0])}

@@ -211,40 +211,32 @@ static int at_or_after(double seconds, int64_t *out)
     return 1;
 }
 
-/* dst[i] = src[i] into the typed buffer, as numpy's unsafe cast does it. */
+/* One loop per element type, chosen once per cast: IN(T) is dst[i] = src[i] into the
+ * typed buffer as numpy's unsafe cast does it, OUT(T) the way back (exact: every such
+ * value is a double). A Boolean is 0 or 1 either way. */
+#define CAST_CASES(IN_OR_OUT)                                                                \
+    case CT_INT32: IN_OR_OUT(int32_t); break;                                                \
+    case CT_FLOAT32: IN_OR_OUT(float); break;                                                \
+    case CT_INT8: IN_OR_OUT(int8_t); break;                                                  \
+    case CT_UINT8: IN_OR_OUT(uint8_t); break;                                                \
+    case CT_INT16: IN_OR_OUT(int16_t); break;                                                \
+    case CT_UINT16: IN_OR_OUT(uint16_t); break;                                              \
+    case CT_UINT32: IN_OR_OUT(uint32_t); break;                                              \
+    case CT_INT64: IN_OR_OUT(int64_t); break;                                                \
+    case CT_BOOL: IN_OR_OUT(bool); break;
+
 static void cast_in(void *target, const double *src, size_t n, int ctype)
 {
-    for (size_t i = 0; i < n; ++i) {
-        switch (ctype) {
-        case CT_INT32: ((int32_t *)target)[i] = (int32_t)src[i]; break;
-        case CT_FLOAT32: ((float *)target)[i] = (float)src[i]; break;
-        case CT_INT8: ((int8_t *)target)[i] = (int8_t)src[i]; break;
-        case CT_UINT8: ((uint8_t *)target)[i] = (uint8_t)src[i]; break;
-        case CT_INT16: ((int16_t *)target)[i] = (int16_t)src[i]; break;
-        case CT_UINT16: ((uint16_t *)target)[i] = (uint16_t)src[i]; break;
-        case CT_UINT32: ((uint32_t *)target)[i] = (uint32_t)src[i]; break;
-        case CT_INT64: ((int64_t *)target)[i] = (int64_t)src[i]; break;
-        case CT_BOOL: ((bool *)target)[i] = src[i] != 0; break;
-        }
-    }
+#define IN(T) for (size_t i = 0; i < n; ++i) ((T *)target)[i] = (T)src[i]
+    switch (ctype) { CAST_CASES(IN) }
+#undef IN
 }
 
-/* dst[i] = src[i] out of the typed buffer (exact: every such value is a double). */
 static void cast_out(double *dst, const void *source, size_t n, int ctype)
 {
-    for (size_t i = 0; i < n; ++i) {
-        switch (ctype) {
-        case CT_INT32: dst[i] = (double)((const int32_t *)source)[i]; break;
-        case CT_FLOAT32: dst[i] = (double)((const float *)source)[i]; break;
-        case CT_INT8: dst[i] = (double)((const int8_t *)source)[i]; break;
-        case CT_UINT8: dst[i] = (double)((const uint8_t *)source)[i]; break;
-        case CT_INT16: dst[i] = (double)((const int16_t *)source)[i]; break;
-        case CT_UINT16: dst[i] = (double)((const uint16_t *)source)[i]; break;
-        case CT_UINT32: dst[i] = (double)((const uint32_t *)source)[i]; break;
-        case CT_INT64: dst[i] = (double)((const int64_t *)source)[i]; break;
-        case CT_BOOL: dst[i] = ((const bool *)source)[i] ? 1.0 : 0.0; break;
-        }
-    }
+#define OUT(T) for (size_t i = 0; i < n; ++i) dst[i] = (double)((const T *)source)[i]
+    switch (ctype) { CAST_CASES(OUT) }
+#undef OUT
 }
 
 /* fmi3DoStep and what its flags ask (orchestrator.slave3): the status, or fmi3Discard

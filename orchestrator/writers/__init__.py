@@ -50,11 +50,27 @@ class Column:
     type: str = "Real"
     display_unit: str = ""
 
+    @property
+    def stored(self) -> str:
+        """The type its values are written as: its own, an Enumeration as an Integer
+        (int32, as FMI 2.0 has them)."""
+        return "Integer" if self.type == "Enumeration" else self.type
+
+    @property
+    def dtype(self) -> np.dtype:
+        """The numpy dtype of :meth:`values`."""
+        from ..variables import DTYPES
+        return np.dtype(DTYPES[self.stored])
+
     def values(self, entries: np.ndarray) -> np.ndarray:
-        """This column's entries of the value vector (float64) as numbers of its type
-        (Enumerations as int32, as FMI 2.0 has them)."""
+        """This column's entries of the value vector (float64) as numbers of its type."""
         from ..variables import decoded
-        return decoded(entries, "Integer" if self.type == "Enumeration" else self.type)
+        return decoded(entries, self.stored)
+
+    def whole(self, entries: np.ndarray) -> list[int]:
+        """The entries of a column of whole numbers as Python ints (a Boolean 0 or 1)."""
+        values = self.values(entries)
+        return (values.view(np.uint8) if values.dtype == np.bool_ else values).tolist()
 
 
 class Writer(Protocol):

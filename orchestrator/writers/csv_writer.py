@@ -48,10 +48,10 @@ class CsvWriter:
 
     def write(self, ticks: np.ndarray, values: np.ndarray) -> None:
         rows = np.column_stack([to_seconds(ticks), values]).tolist()
-        whole = [(j, c.values(values[:, j - 1]).astype(object).tolist()) for j, c in self._whole]
+        whole = [(j, c.whole(values[:, j - 1])) for j, c in self._whole]
         for k, row in enumerate(rows if whole else ()):
             for j, column in whole:
-                row[j] = int(column[k])
+                row[j] = column[k]
         self._file.append("".join(",".join(map(repr, row)) + "\n" for row in rows).encode())
 
     def flush(self) -> None:

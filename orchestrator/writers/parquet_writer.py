@@ -50,7 +50,7 @@ class ParquetWriter:
 
         fields = [pa.field("ticks", pa.int64(), nullable=False, metadata={"unit": "ns", "description": "simulation time in 1 ns ticks"}),
                   pa.field("time", pa.float64(), nullable=False, metadata={"unit": "s", "description": "simulation time"})]
-        fields += [pa.field(c.name, pa.from_numpy_dtype(c.values(np.zeros(1)).dtype), nullable=False,
+        fields += [pa.field(c.name, pa.from_numpy_dtype(c.dtype), nullable=False,
                             metadata={"unit": c.unit, "description": c.description, "causality": c.causality,
                                       "type": c.type, **({"display_unit": c.display_unit} if c.display_unit else {})})
                    for c in columns]
