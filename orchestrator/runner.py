@@ -89,15 +89,32 @@ def simulate(system: System, progress: bool = False, profile: bool = False,
     return MasterAlgorithm(system, watchers, profile=profile, loop=loop, dry=dry, pace=pace, inputs=inputs).run(), table
 
 
+#: The SIGINT and SIGTERM got while no run was stepping, in a process that holds them
+#: (:func:`hold_signals`): the next run stops before its first step.
+_held: list[int] = []
+
+
+def hold_signals() -> None:
+    """From now on, a SIGINT or SIGTERM that comes while no run steps is kept for the
+    next run, which then stops before its first step (a study's worker: a signal sent on
+    to it while a run sets up is not lost). Main thread only."""
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, lambda signum, _: _held.append(signum))
+
+
 @contextmanager
 def _stop_on_signals(algorithm: MasterAlgorithm) -> Iterator[None]:
-    """SIGINT and SIGTERM ask ``algorithm`` to stop after its step (main thread only;
-    elsewhere the signals keep their handlers)."""
+    """SIGINT and SIGTERM ask ``algorithm`` to stop after its step, and one held for it
+    (:func:`hold_signals`) before its first (main thread only; elsewhere the signals
+    keep their handlers)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     signals = (signal.SIGINT, signal.SIGTERM)
     previous = {s: signal.signal(s, lambda signum, _: algorithm.request_stop(signum)) for s in signals}
+    if _held:
+        algorithm.request_stop(_held[0])
+        _held.clear()
     try:
         yield
     finally:

@@ -11,7 +11,8 @@ goes on with the next one in a fresh worker. As for a supervised run
   (where the task's FMUs are unpacked, removed when the worker is done or gone), and on
   Linux it dies with the study's process;
 * the first SIGINT or SIGTERM the study gets is sent on to the worker, whose run ends
-  after the step in progress; a second one kills it (an FMU hung inside
+  after the step in progress (before its first, if it comes as the run sets up: it is
+  held for it, never lost); a second one kills it (an FMU hung inside
   ``fmi2DoStep``); either way the study stops after that variant
   (:attr:`Worker.interrupts`);
 * a variant whose worker died or exited comes back as an error naming the cause (the
@@ -34,10 +35,11 @@ from .tasks import Task, TaskResult, files_of, run_task
 
 def _serve(connection: Connection, tmp: str) -> None:
     """The worker's loop: run each task received, send its result back, until None."""
+    from .runner import hold_signals  # here: the worker imports what it runs
+
     supervisor.die_with_parent()
     os.setpgid(0, 0)  # a terminal's Ctrl-C reaches the worker once, through the study
-    for s in (signal.SIGINT, signal.SIGTERM):  # between runs; a run stops on them (runner)
-        signal.signal(s, signal.SIG_IGN)
+    hold_signals()  # one that comes between runs or as a run sets up stops that run
     os.environ["TMPDIR"] = tempfile.tempdir = tmp  # FMUs unpack here: removed whatever happens
     while (task := connection.recv()) is not None:
         connection.send(run_task(task))

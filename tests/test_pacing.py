@@ -28,6 +28,12 @@ def _native(loop: str) -> None:
 @pytest.mark.parametrize("rtf", [1.0, 4.0])
 def test_simulated_time_is_never_ahead_of_the_wall_clock_times_the_factor(fmus, loop, rtf):
     _native(loop)
+    with Simulation(PAPER, stop=0.2, loop=loop) as sim:  # how long the 100 steps take unpaced, here
+        sim.initialize()
+        t0 = time.monotonic()
+        for _ in range(100):
+            sim.step()
+        unpaced = time.monotonic() - t0
     with Simulation(PAPER, stop=0.2, loop=loop, realtime=rtf) as sim:
         sim.initialize()
         start, seen = sim.system.experiment.start, []
@@ -37,24 +43,27 @@ def test_simulated_time_is_never_ahead_of_the_wall_clock_times_the_factor(fmus, 
         wall0 = sim._algorithm._stepping.pace.wall0
     for now, ticks in seen:
         assert now - wall0 >= (ticks - start) / TICKS_PER_SECOND / rtf
-    # and not held back more than it must be: 100 steps of 1 ms at rtf take about 0.1 / rtf s
-    assert seen[-1][0] - wall0 < 0.1 / rtf + 0.25
+    # and not held back more than it must be: 100 steps of 1 ms at rtf take about 0.1 / rtf
+    # s, or as long as they take unpaced on a machine slower than that
+    assert seen[-1][0] - wall0 < max(0.1 / rtf, unpaced) + 0.25
 
 
 @pytest.mark.parametrize("loop", LOOPS)
 def test_a_paced_run_gives_the_bytes_of_an_unpaced_one_and_says_its_lag(tmp_path, fmus, loop):
     _native(loop)
     system = load_system(PAPER, stop=0.3)
-    run_scenario(system, tmp_path / "free", figures_on=False, quiet=True, loop=loop)
-    _, stats = run_scenario(system, tmp_path / "paced", figures_on=False, quiet=True, loop=loop, pace=Pace.of(2.0))
+    _, free = run_scenario(system, tmp_path / "free", figures_on=False, quiet=True, loop=loop)
+    # a factor this machine reaches with room to spare: a third of its unpaced speed, at most 2
+    rtf = min(2.0, round(0.3 / free.wall_time / 3, 2))
+    _, stats = run_scenario(system, tmp_path / "paced", figures_on=False, quiet=True, loop=loop, pace=Pace.of(rtf))
     for name in ("timeseries.csv", "metrics.json"):
         assert (tmp_path / "free" / name).read_bytes() == (tmp_path / "paced" / name).read_bytes()
     record = json.loads((tmp_path / "paced" / "run.json").read_text())
     rt = record["realtime"]
     assert "realtime" not in json.loads((tmp_path / "free" / "run.json").read_text())
-    assert rt == stats.realtime and rt["rtf"] == 2.0 and rt["points"] == record["steps"] == 300
+    assert rt == stats.realtime and rt["rtf"] == rtf and rt["points"] == record["steps"] == 300
     assert 0.0 <= rt["lag_mean_s"] <= rt["lag_max_s"] and 0.0 < rt["lag_p99_s"] <= rt["lag_max_s"] * 1.024
-    assert abs(rt["achieved_rtf"] - 2.0) < 0.1  # held to the clock: 0.3 s of simulation in 0.15 s
+    assert abs(rt["achieved_rtf"] / rtf - 1.0) < 0.05  # held to the clock: 0.3 s of simulation in 0.3 / rtf s
     assert 0 <= rt["overruns"] <= rt["late_points"] <= 300 and rt["strict_s"] is None
 
 

@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
@@ -29,7 +30,8 @@ def _command(tmp_path, probe, fault: str) -> tuple[list[str], dict, object]:
            "connections": [], "experiment": {"stop": 2.0, "step": 0.001}}
     (tmp_path / "s.json").write_text(json.dumps(doc))
     (tmp_path / "tmp").mkdir()
-    env = {**os.environ, "TMPDIR": str(tmp_path / "tmp")}  # where the supervisor makes the child's folder
+    env = {**os.environ, "TMPDIR": str(tmp_path / "tmp"),  # where the supervisor makes the child's folder
+           "TYPES_PROBE_HUNG": str(tmp_path / "hung")}
     argv = [sys.executable, "-m", "orchestrator", "run", str(tmp_path / "s.json"), "--out", str(tmp_path / "out"),
             "--quiet", "--no-figures"]
     return argv, env, tmp_path / "out"
@@ -60,15 +62,18 @@ def test_a_run_whose_process_dies_at_its_exit_after_the_run_ended_keeps_its_end(
     assert record["status"] == "complete" and record.get("error") is None
 
 
+def _until_hung(proc: subprocess.Popen, mark) -> None:
+    """Wait (at most four minutes) until the probe has begun to hang: it made ``mark``."""
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and proc.poll() is None and not mark.is_file():
+        time.sleep(0.1)
+    assert mark.is_file(), "the probe never hung"
+
+
 def test_a_run_hung_in_an_fmu_ends_at_the_second_sigterm(tmp_path, probe):
     argv, env, out = _command(tmp_path, probe, "hang")
     proc = subprocess.Popen(argv, env=env, cwd=PROJECT, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline:  # the run has begun (and soon hangs at t = 0.5 s)
-        if (out / "run.json").is_file():
-            break
-        time.sleep(0.1)
-    time.sleep(1.0)
+    _until_hung(proc, Path(env["TYPES_PROBE_HUNG"]))
     proc.send_signal(signal.SIGTERM)  # forwarded: the child cannot act on it inside fmi2DoStep
     time.sleep(1.0)
     assert proc.poll() is None
@@ -83,9 +88,10 @@ def test_a_run_hung_in_an_fmu_ends_at_the_second_sigterm(tmp_path, probe):
 
 def test_sigterm_during_a_one_process_study_stops_the_study(tmp_path, fmus):
     study = tmp_path / "study.json"
-    study.write_text(json.dumps({"base": str(PROJECT / "scenarios" / "paper_1ms.json"), "experiment": {"stop": 10.0},
-                                 "sweep": [{"name": "d", "set": ["channel_*.d0"], "values": [0.2, 0.21, 0.22],
-                                            "names": ["first", "second", "third"]}]}))
+    # a short first variant, then one far longer than any wait for a signal to land in it
+    study.write_text(json.dumps({"base": str(PROJECT / "scenarios" / "paper_1ms.json"), "variants": {
+        "first": {"experiment": {"stop": 2.0}}, "second": {"experiment": {"stop": 600.0}},
+        "third": {"experiment": {"stop": 2.0}}}}))
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "orchestrator", "compare", str(study), "--jobs", "1", "--out",
                              str(out)], cwd=PROJECT, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
@@ -113,7 +119,8 @@ def _faulty_study(tmp_path, probe, faults: dict[str, int]) -> tuple[list[str], d
     variants = {name: {"instances": {"probe": {"parameters": {"fault": fault}}}} for name, fault in faults.items()}
     (tmp_path / "study.json").write_text(json.dumps({"base": "base.json", "variants": variants}))
     (tmp_path / "tmp").mkdir()
-    env = {**os.environ, "TMPDIR": str(tmp_path / "tmp")}  # where the study's worker makes its folder
+    env = {**os.environ, "TMPDIR": str(tmp_path / "tmp"),  # where the study's worker makes its folder
+           "TYPES_PROBE_HUNG": str(tmp_path / "hung")}
     argv = [sys.executable, "-m", "orchestrator", "compare", str(tmp_path / "study.json"), "--jobs", "1",
             "--out", str(tmp_path / "out"), "--format", "csv"]
     return argv, env, tmp_path / "out"
@@ -140,10 +147,7 @@ def test_a_one_process_study_reports_a_variant_whose_fmu_crashes_or_exits_and_go
 def test_a_one_process_study_hung_in_an_fmu_ends_at_the_second_sigterm(tmp_path, probe, fmus):
     argv, env, out = _faulty_study(tmp_path, probe, {"before": 0, "hangs": FAULTS["hang"], "after": 0})
     proc = subprocess.Popen(argv, env=env, cwd=PROJECT, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 240
-    while time.monotonic() < deadline and proc.poll() is None and not list((tmp_path / "tmp").glob("*/*_hangs")):
-        time.sleep(0.1)
-    time.sleep(4.0)  # into the hang of the second variant, at t = 5 s
+    _until_hung(proc, Path(env["TYPES_PROBE_HUNG"]))  # in the second variant, at t = 5 s
     proc.send_signal(signal.SIGTERM)
     time.sleep(1.0)
     assert proc.poll() is None  # forwarded: the worker cannot act on it inside fmi2DoStep

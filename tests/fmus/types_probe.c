@@ -15,7 +15,8 @@
    requires_tolerance, fmi2ExitInitializationMode fails when no tolerance was given.
    With fixed_step > 0, a step of another size is an error. With fault = 1, 2 or 3 the
    first step that ends after fault_time segfaults, never returns, or calls exit(0):
-   a model that crashes, hangs or ends its host. With fault = 4 it steps well and the
+   a model that crashes, hangs or ends its host (a hang first creates the file named
+   by the environment variable TYPES_PROBE_HUNG, if set: the tests know it began). With fault = 4 it steps well and the
    process aborts at its exit (an atexit handler calling abort): the heap corruption
    that pythonfmu 0.7.0 can leave to a process's exit, after the run has ended. */
 #define _GNU_SOURCE /* dladdr */
@@ -43,6 +44,14 @@ static void abort_at_exit(void)
     Dl_info info;
     if (dladdr((void *)abort_now, &info) && info.dli_fname) dlopen(info.dli_fname, RTLD_NOW | RTLD_NODELETE);
     atexit(abort_now);
+}
+/* Never return; first create the file $TYPES_PROBE_HUNG names, if any. */
+static void hang(void)
+{
+    const char *mark = getenv("TYPES_PROBE_HUNG");
+    FILE *f = mark ? fopen(mark, "w") : NULL;
+    if (f) fclose(f);
+    for (;;) pause();
 }
 enum { B_INVERT, B_IN, B_Y, B_EVEN, B_REQUIRES, N_BOOL };
 enum { S_TAG, S_LABEL, N_STRING };
@@ -142,7 +151,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
     if (p->i[I_FAULT] == FAULT_ABORT_AT_EXIT && p->i[I_COUNT] == 0) abort_at_exit();
     else if (p->i[I_FAULT] != FAULT_NONE && t + h > p->r[R_FAULT_TIME]) {
         if (p->i[I_FAULT] == FAULT_SEGFAULT) raise(SIGSEGV);
-        if (p->i[I_FAULT] == FAULT_HANG) for (;;) pause();
+        if (p->i[I_FAULT] == FAULT_HANG) hang();
         if (p->i[I_FAULT] == FAULT_EXIT) exit(0);
     }
     p->time = t + h;
