@@ -79,6 +79,12 @@ def is_c_model(model: str) -> bool:
     return MODELS[model].endswith(".c")
 
 
+def c_resources(model: str) -> dict[str, Path]:
+    """The folders the FMU of the C model ``model`` carries under ``resources/`` (name
+    there -> folder here): the channel's bundled traces."""
+    return {"traces": models_package() / "traces"} if model == "DelayChannelC" else {}
+
+
 def models_package() -> Path:
     """The folder of the models package the pythonfmu FMUs bundle: beside the scripts
     in a checkout, the installed ``teleopmodels`` otherwise."""
@@ -93,6 +99,7 @@ def source_hash(model: str) -> str:
     files = [source, Path(__file__).with_name("packaging.py")]
     if is_c_model(model):
         files += [description_of(source), *sorted(source.parent.glob("*.h"))]
+        files += [f for folder in c_resources(model).values() for f in sorted(folder.rglob("*")) if f.is_file()]
         tools = ("fmpy",)  # the FMI headers
     else:
         files += sorted(f for f in models_package().rglob("*")
@@ -136,7 +143,7 @@ def build(model: str) -> Path:
     if is_c_model(model):
         from .packaging import CompileError, package_c
         try:
-            package_c(SOURCES / MODELS[model], out)
+            package_c(SOURCES / MODELS[model], out, c_resources(model))
         except CompileError as exc:
             raise BuildError(f"building {model} from fmus/{MODELS[model]} failed:\n{exc}") from None
     else:

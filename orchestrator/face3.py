@@ -13,6 +13,7 @@ from __future__ import annotations
 import tempfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
+from typing import Mapping
 
 from .packaging import description_of, package_c
 
@@ -86,10 +87,10 @@ def fmi3_description(fmi2_xml: str) -> str:
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
 
 
-def package_c_fmi3(source: Path, fmu_path: Path) -> None:
+def package_c_fmi3(source: Path, fmu_path: Path, resources: Mapping[str, Path] | None = None) -> None:
     """Compile the C model ``source`` (``fmus/c/name.c``, its FMI 2.0 description beside
     it) into the FMI 3.0 FMU ``fmu_path`` (see the module doc; the face's headers are
-    beside ``source``)."""
+    beside ``source``), with the ``resources`` folders (:func:`.packaging.package_c`)."""
     with tempfile.TemporaryDirectory(prefix="teleop_face3_") as tmp:
         folder = Path(tmp)
         wrapper = folder / f"{source.stem}_fmi3.c"
@@ -99,7 +100,7 @@ def package_c_fmi3(source: Path, fmu_path: Path) -> None:
         description_of(wrapper).write_text(fmi3_description(description_of(source).read_text()))
         for part in [source, *source.parent.glob("*.h")]:
             (folder / part.name).write_bytes(part.read_bytes())
-        package_c(wrapper, fmu_path)
+        package_c(wrapper, fmu_path, resources)
 
 
 if __name__ == "__main__":

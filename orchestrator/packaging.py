@@ -323,13 +323,14 @@ def compile_shared(source: Path, binary: Path, includes: Sequence[Path]) -> None
         raise CompileError(f"{' '.join(cmd)}\n{proc.stdout}{proc.stderr}")
 
 
-def package_c(source: Path, fmu_path: Path) -> None:
+def package_c(source: Path, fmu_path: Path, resources: Mapping[str, Path] | None = None) -> None:
     """Compile the C model ``source`` (its model description beside it, the same name
     ending ``.xml``; the headers it includes from its folder) into ``fmu_path`` (written
     atomically), with the FMI 2.0 and 3.0 headers shipped by fmpy (see
     :func:`compile_shared`). The FMU holds the binary for this platform (under the
     platform folder of the description's FMI version: ``linux64`` for 2.0,
-    ``x86_64-linux`` for 3.0) and the sources under ``sources/``."""
+    ``x86_64-linux`` for 3.0), the sources under ``sources/``, and each folder of
+    ``resources`` (name in the FMU -> folder here) under ``resources/``."""
     import fmpy
 
     headers = Path(fmpy.__file__).parent / "c-code"
@@ -346,6 +347,9 @@ def package_c(source: Path, fmu_path: Path) -> None:
             z.write(binary, f"binaries/{platform}/{binary.name}")
             for part in [source, *local]:
                 z.write(part, f"sources/{part.name}")
+            for name, folder in sorted((resources or {}).items()):
+                for f in sorted(p for p in folder.rglob("*") if p.is_file()):
+                    z.write(f, f"resources/{name}/{f.relative_to(folder).as_posix()}")
 
 if __name__ == "__main__":
     if len(sys.argv) not in (3, 4):

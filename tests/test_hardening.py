@@ -445,10 +445,9 @@ def test_a_read_only_results_folder_is_one_line_naming_it(tmp_path, fmus):
     assert not list(tmp.iterdir())
 
 
-@pytest.mark.parametrize("params, message", [({"mode": 1}, "mode packet is not in DelayChannelC"),
-                                             ({"delay_kind": 2}, "delay_kind trace needs mode packet")])
-def test_the_c_channel_refuses_what_only_the_python_one_does(fmus, caplog, params, message):
-    c = Single(fmus["DelayChannelC"], params)
+@pytest.mark.parametrize("model", ["DelayChannel", "DelayChannelC"])
+def test_a_channel_refuses_a_trace_in_continuous_mode(fmus, caplog, model):
+    c = Single(fmus[model], {"delay_kind": 2})
     with pytest.raises(Exception, match="fmi2ExitInitializationMode"):
         c.start()
-    assert message in caplog.text
+    assert "delay_kind trace needs mode packet" in caplog.text

@@ -15,9 +15,10 @@ PARAMETERS = {"Operator": {"start[1]": 0.3, "end[1]": 0.35}, "OperatorC": {"star
               "DelayChannel": {"d0": 0.1, "a[1]": 0.02, "a[2]": 0.02, "a[3]": 0.01},
               "DelayChannelC": {"d0": 0.1, "a[1]": 0.02, "a[2]": 0.02, "a[3]": 0.01}}
 #: Extra cases: (model, parameters) under a name of their own.
-CASES = {"DelayChannel-packets": ("DelayChannel", {"mode": 1, "delay_kind": 0, "d0": 0.05, "jitter_kind": 3,
-                                                   "jitter_scale": 0.003, "jitter_shape": 2.0, "loss_kind": 2,
-                                                   "ge_p": 0.05, "ge_r": 0.3, "ge_loss_bad": 0.7, "seed": 4}),
+PACKETS = {"mode": 1, "delay_kind": 0, "d0": 0.05, "jitter_kind": 3, "jitter_scale": 0.003, "jitter_shape": 2.0,
+           "loss_kind": 2, "ge_p": 0.05, "ge_r": 0.3, "ge_loss_bad": 0.7, "seed": 4}
+CASES = {"DelayChannel-packets": ("DelayChannel", PACKETS), "DelayChannelC-packets": ("DelayChannelC", PACKETS),
+         "DelayChannelC-trace": ("DelayChannelC", {**PACKETS, "delay_kind": 2, "trace": "wan_30s.csv"}),
          # the slave end's commanded position and the passivity controller's books are state too
          "WaveController-slave-tdpa": ("WaveController", {"side": 1, "treatment": 2}),
          "HandOperator-move": ("HandOperator", {"moves": 1, "move_start[1]": 0.1, "move_duration[1]": 0.2,

@@ -1,8 +1,8 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- DelayChannelC: the interface of the pythonfmu DelayChannel (same names, types, units, starts and value references),
-     implemented in C (delay_channel.c) for the continuous mode; packet mode is refused at initialization. -->
+     implemented in C (delay_channel.c), both modes; the bundled traces are in resources/traces. -->
 <fmiModelDescription fmiVersion="2.0" modelName="DelayChannelC" guid="{5d2b8e17-9c4a-4e0f-a3b6-71f0c2d9e845}"
-  description="Network channel for 6 signals with a time-varying delay (continuous mode), in C" author="teleop-cosim"
+  description="Network channel for 6 signals: time-varying delay, or packets with jitter, loss and trace replay, in C" author="teleop-cosim"
   generationTool="teleop-cosim (hand-written C)" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="DelayChannelC" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true"
     canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true"/>

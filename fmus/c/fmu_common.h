@@ -13,19 +13,48 @@
 
 #include "fmi2Functions.h"
 
-/* What an instance keeps of its host. */
+/* A model whose instance owns memory defines FMU_RELEASE(instance), which frees it,
+   before it includes this header. */
+#ifndef FMU_RELEASE
+#define FMU_RELEASE(instance) ((void)(instance))
+#endif
+
+/* What an instance keeps of its host: its callbacks, its name, and the FMU's resources
+   folder as a path ("": none given). */
 typedef struct {
     fmi2CallbackFunctions cb;
     char name[128];
     int logging;
+    char resources[4096];
 } Host;
 
+/* The resources folder from the location a host gives: a file: URI (FMI 2.0,
+   percent-encoded; file:///path or file:/path) or a path (FMI 3.0). */
+static void host_resources(Host *h, const char *location)
+{
+    char *out = h->resources, *last = out + sizeof h->resources - 1;
+    if (location && strncmp(location, "file:", 5) == 0) {
+        location += 5;
+        if (strncmp(location, "//", 2) == 0) {  /* file://host/path: a local host, or none */
+            const char *path = strchr(location + 2, '/');
+            location = path ? path : "";
+        }
+        for (unsigned byte; *location && out < last; out++) {
+            if (location[0] == '%' && sscanf(location + 1, "%2x", &byte) == 1) { *out = (char)byte; location += 3; }
+            else *out = *location++;
+        }
+    } else for (; location && *location && out < last;) *out++ = *location++;
+    while (out > h->resources + 1 && out[-1] == '/') out--;
+    *out = '\0';
+}
+
 static void host_init(Host *h, fmi2String name, const fmi2CallbackFunctions *cb, fmi2Boolean logging,
-                      const char *fallback)
+                      const char *fallback, fmi2String resources)
 {
     if (cb) h->cb = *cb;
     snprintf(h->name, sizeof h->name, "%s", name ? name : fallback);
     h->logging = logging;
+    host_resources(h, resources);
 }
 
 /* Logs msg. It goes as the format itself, '%' doubled and no arguments: a host that
@@ -123,21 +152,22 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[])    \
 { (void)c; (void)vr; (void)v; return n ? fmi2Error : fmi2OK; }
 
-/* Instantiation (co-simulation only; `start(instance)` sets the defaults), freeing,
-   and debug logging, for an instance struct Instance with a `Host host` member. */
+/* Instantiation (co-simulation only; `start(instance)` sets the defaults), freeing
+   (FMU_RELEASE first), and debug logging, for an instance struct Instance with a
+   `Host host` member. */
 #define FMU_INSTANCE_FUNCTIONS(Instance, fallback_name, start)                                              \
 fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String resources,        \
                               const fmi2CallbackFunctions *cb, fmi2Boolean visible, fmi2Boolean logging)   \
 {                                                                                                           \
-    (void)guid; (void)resources; (void)visible;                                                             \
+    (void)guid; (void)visible;                                                                              \
     if (type != fmi2CoSimulation) return NULL;                                                              \
     Instance *x = calloc(1, sizeof *x);                                                                     \
     if (!x) return NULL;                                                                                    \
-    host_init(&x->host, name, cb, logging, fallback_name);                                                  \
+    host_init(&x->host, name, cb, logging, fallback_name, resources);                                       \
     start(x);                                                                                               \
     return x;                                                                                               \
 }                                                                                                           \
-void fmi2FreeInstance(fmi2Component c) { free(c); }                                                         \
+void fmi2FreeInstance(fmi2Component c) { FMU_RELEASE((Instance *)c); free(c); }                            \
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cats[])          \
 {                                                                                                           \
     (void)n; (void)cats;                                                                                    \
