@@ -129,11 +129,13 @@ def run(scenario: str | Path | Mapping, *, stop: float | None = None, step: floa
 
 
 def compare(study: str | Path, *, jobs: int = 1, scheduler: str | None = None, stop: float | None = None,
-            step: float | None = None, out: str | Path | None = None, loop: str = "auto"):
+            step: float | None = None, out: str | Path | None = None, loop: str = "auto",
+            c_twins: bool | None = None):
     """Run a study (a file or a bundled name) as the ``compare`` command does, into
     ``out`` (default ``results/<study>/`` under the working folder), on ``jobs`` local
     Dask workers (1: one after the other in a watched worker process) or the cluster at
-    ``scheduler``; returns the comparison as a pandas DataFrame, one row per variant
+    ``scheduler``, every model with a C twin on the twin if ``c_twins`` (None: as the
+    study says, :func:`.study.read_study`); returns the comparison as a pandas DataFrame, one row per variant
     that ran (``variant``, ``label``, its swept values, the comparison columns, and
     ``folder``, where its results are)."""
     import pandas as pd
@@ -142,7 +144,7 @@ def compare(study: str | Path, *, jobs: int = 1, scheduler: str | None = None, s
     from .study import load_study, run_study, write_tables
 
     _supported()
-    study_ = load_study(resolve(Path(study)))
+    study_ = load_study(resolve(Path(study)), c_twins)
     folder = Path(out) if out is not None else results_folder(study_.file)
     results = run_study(study_, folder, jobs, {"stop": stop, "step": step}, loop=loop, scheduler=scheduler)
     write_tables(study_, folder, results)

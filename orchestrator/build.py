@@ -75,8 +75,21 @@ class BuildError(RuntimeError):
     """An FMU failed to build; the message holds the builder's output."""
 
 
+#: Each pythonfmu model that has a C twin (the same interface, the same results to the bit).
+C_TWINS = {"TwoLinkArm": "TwoLinkArmC", "NtsmController": "NtsmControllerC", "Operator": "OperatorC",
+           "Environment": "EnvironmentC", "DelayChannel": "DelayChannelC"}
+
+
 def is_c_model(model: str) -> bool:
     return MODELS[model].endswith(".c")
+
+
+def with_c_twins(doc: dict) -> dict:
+    """A copy of the scenario document ``doc`` whose instances of a model with a C twin
+    (:data:`C_TWINS`) run the twin: the same results, faster."""
+    instances = {name: {**inst, "fmu": C_TWINS.get(inst.get("fmu"), inst.get("fmu"))}
+                 for name, inst in doc.get("instances", {}).items()}
+    return {**doc, "instances": instances}
 
 
 def c_resources(model: str) -> dict[str, Path]:

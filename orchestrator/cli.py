@@ -143,6 +143,9 @@ def _parser() -> argparse.ArgumentParser:
     cmp.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                      help="run on this Dask scheduler's workers instead (each needs this package installed)")
     cmp.add_argument("--out", type=Path, help="results folder (default results/<study name>)")
+    cmp.add_argument("--c-twins", action=argparse.BooleanOptionalAction, default=None,
+                     help="run every model that has a C twin on the twin (the same results, faster), or not; "
+                          "default: the study's c_twins entry")
     _loop_arg(cmp)
     exp = sub.add_parser("export-ssp", help="write a scenario's system as an SSP 1.0 package")
     exp.add_argument("scenario", type=_scenario_path, help="scenario JSON file, or a bundled scenario's name")
@@ -248,7 +251,7 @@ TERMINAL_ROWS = 30
 def _compare(args, console: Console) -> Path:
     from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-    study = load_study(args.study)
+    study = load_study(args.study, args.c_twins)
     overrides = {"stop": args.stop, "step": args.step, "record_interval": args.record_interval, "formats": args.format}
     first = next(iter(study.variants.values()))
     with_overrides(variant_system(study, first), **overrides)  # a bad option fails here, not in every worker

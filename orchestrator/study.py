@@ -8,7 +8,8 @@ interface), an entry without it updates the instance's parameters; its
 ``experiment`` entries replace the base's. A variant may name a ``base`` of its own,
 another scenario with the same analysis roles (a controller wired differently, such
 as the wave-variable one), which its changes then apply to. A study-level ``recording`` replaces the
-entries of the base's that it gives, for every variant. Every variant is validated as
+entries of the base's that it gives, for every variant; ``c_twins`` runs every model
+that has a C twin on the twin, in every variant. Every variant is validated as
 a scenario before anything runs; an error names the study file and the JSON path of
 the variant at fault.
 
@@ -33,7 +34,7 @@ import hashlib
 import json
 import logging
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
@@ -118,11 +119,11 @@ def _apply(study_file: Path, base_doc: dict, name: str, spec: dict) -> dict:
     return doc
 
 
-def load_study(file: Path | str) -> Study:
-    """Read a study and validate every variant as a scenario (building the FMUs); the
-    Python code its FMUs bundle must be one code per module name across the variants
-    (:func:`_one_code_per_name`)."""
-    study = read_study(file)
+def load_study(file: Path | str, c_twins: bool | None = None) -> Study:
+    """Read a study (``c_twins`` as for :func:`read_study`) and validate every variant as
+    a scenario (building the FMUs); the Python code its FMUs bundle must be one code per
+    module name across the variants (:func:`_one_code_per_name`)."""
+    study = read_study(file, c_twins)
     _one_code_per_name(study, {name: variant_system(study, variant) for name, variant in study.variants.items()})
     return study
 
@@ -144,8 +145,10 @@ def _one_code_per_name(study: Study, systems: Mapping[str, System]) -> None:
                                         "worker process need one code per module name; rename one of them")
 
 
-def read_study(file: Path | str) -> Study:
-    """Read a study and apply its variants to the base, without loading the FMUs."""
+def read_study(file: Path | str, c_twins: bool | None = None) -> Study:
+    """Read a study and apply its variants to the base, without loading the FMUs. With
+    ``c_twins`` (None: the study's ``c_twins`` entry, false when absent) every instance
+    of a model that has a C twin runs the twin (:func:`.build.with_c_twins`)."""
     file = Path(file)
     doc = read_json(file)
     check_schema(file, doc, "study.schema.json")
@@ -174,6 +177,8 @@ def read_study(file: Path | str) -> Study:
         else:
             seeds = () if v.seed is None else (v.seed,)
         variants[v.name] = Variant(v.name, v.label, v.document, v.changed, v.swept, levels=v.levels, seeds=seeds)
+    if doc.get("c_twins", False) if c_twins is None else c_twins:
+        variants = {n: replace(v, document=build.with_c_twins(v.document)) for n, v in variants.items()}
     dropped = [n for n, kept in stand_ins.items() if kept is None]
     if dropped:
         LOG.info("%d variants not run: no seed reaches their condition, whose first variant stands for them",

@@ -204,3 +204,30 @@ def test_an_energy_figure_overlays_the_variants_passivity_observers(tmp_path, fm
     doc["figures"] = [{"file": "e.png", "variants": ["proposed"]}]  # an error figure needs its side
     with pytest.raises(ScenarioError):
         load_study(_study(tmp_path, doc, "bad.json"))
+
+
+def test_a_study_on_the_c_twins_gives_the_same_results_and_runs_the_twins(tmp_path, fmus):
+    import pandas as pd
+
+    from orchestrator import api
+    from orchestrator.study import read_study
+
+    study = tmp_path / "twins.json"
+    doc = {"base": str(SCENARIOS / "jitter.json"), "experiment": {"stop": 0.6},
+           "variants": {"gamma": {}, "pareto": {"instances": {"channel_ms": {"parameters": {
+               "jitter_kind": "pareto", "jitter_shape": 2.5, "jitter_scale": 0.004}}}}}}
+    study.write_text(json.dumps(doc))
+    plain = api.compare(study, out=tmp_path / "plain")
+    twins = api.compare(study, out=tmp_path / "twins", c_twins=True)
+    pd.testing.assert_frame_equal(plain.drop(columns="folder"), twins.drop(columns="folder"))
+    for name in doc["variants"]:
+        a, b = ((tmp_path / side / name / "timeseries.csv").read_bytes() for side in ("plain", "twins"))
+        assert a == b and a.count(b"\n") > 500
+        ran = {i["fmu"] for i in json.loads((tmp_path / "twins" / name / "resolved.json").read_text())["instances"]
+               .values()}
+        assert {"TwoLinkArmC", "NtsmControllerC", "OperatorC", "EnvironmentC", "DelayChannelC"} <= {
+            p.split("/")[-1].removesuffix(".fmu") for p in ran}, ran
+    # the study's own entry says the same; the flag overrides it
+    study.write_text(json.dumps({**doc, "c_twins": True}))
+    assert read_study(study).variants["gamma"].document["instances"]["channel_ms"]["fmu"] == "DelayChannelC"
+    assert read_study(study, False).variants["gamma"].document["instances"]["channel_ms"]["fmu"] == "DelayChannel"
