@@ -140,8 +140,7 @@ def test_a_gamma_jitter_of_scale_zero_fails_the_first_step_of_both(fmus, caplog)
 
 
 #: The C twins of the other FMUs: the runs below differ by their channels alone, and fast.
-OTHERS = {"TwoLinkArm": "TwoLinkArmC", "NtsmController": "NtsmControllerC", "Operator": "OperatorC",
-          "Environment": "EnvironmentC"}
+OTHERS = {model: twin for model, twin in build.C_TWINS.items() if model != "DelayChannel"}
 STOP = 0.6  # s: packets arrive from about 0.2 s on
 
 

@@ -51,9 +51,8 @@ CONTRACT["ThreeJointPdController"] = {
     "inputs": {f"{n}[{j}]": u for n, u in (("q", "rad"), ("dq", "rad/s"), ("qr", "rad"), ("dqr", "rad/s"))
                for j in (1, 2, 3)},
     "outputs": {f"{n}[{j}]": u for n, u in (("tau", "N.m"), ("e", "rad")) for j in (1, 2, 3)}}
-TWINS = ("TwoLinkArm", "Operator", "Environment", "DelayChannel", "NtsmController")
-for _c in TWINS:  # each C twin swaps in for its pythonfmu FMU
-    CONTRACT[f"{_c}C"] = CONTRACT[_c]
+for _model, _twin in build.C_TWINS.items():  # each C twin swaps in for its pythonfmu FMU
+    CONTRACT[_twin] = CONTRACT[_model]
 #: The constant outputs of the laws without adaptive estimates (always 0).
 NO_SUCH_STATE = {m: {"W_norm", "omega_hat"} for m in ("PdDampingController", "PdPlusDampingController", "WaveController")}
 
