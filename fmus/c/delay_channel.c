@@ -100,14 +100,17 @@ typedef struct {
     FirstOrder delay, slope;
 } Link;
 
+#define TRACE_CHARS 4096
+
 /* A replayed trace, read at initialization: per row its send time and delay (ns; a
-   negative delay: lost). Not in the FMU state: it never changes after initialization. */
+   negative delay: lost), and the `trace` parameter it was read for. Not in the FMU
+   state: it never changes after initialization. */
 typedef struct {
     int64_t *send, *delay;
     size_t n;
+    char name[TRACE_CHARS];
 } Trace;
 
-#define TRACE_CHARS 4096
 #define PATH_CHARS (2 * TRACE_CHARS + 32)
 /* Teleopmodels.network.MOST_PACKETS and MOST_TRACE_BYTES. */
 #define MOST_PACKETS 10000000
@@ -462,6 +465,7 @@ static void trace_free(Trace *t)
     free(t->send); free(t->delay);
     t->send = t->delay = NULL;
     t->n = 0;
+    t->name[0] = '\0';
 }
 
 static int is_file(const char *path)
@@ -565,11 +569,13 @@ static int no_trace(Channel *c, const char *bundled, const char *name)
     return 0;
 }
 
-/* load_trace: the trace named by the parameter, a bundled one (resources/traces) else a path. */
+/* load_trace: the trace named by the parameter, a bundled one (resources/traces) else a
+   path; read once (initialization runs again on every fmi2GetReal of its mode). */
 static int load_trace(Channel *c)
 {
     const char *name = c->s.trace;
     char bundled[TRACE_CHARS + 16], path[PATH_CHARS];
+    if (c->trace.n && strcmp(c->trace.name, name) == 0) return 1;
     trace_free(&c->trace);
     if (!*name) {
         say(&c->host, fmi2Error, "delay_kind trace replays a trace: set the parameter 'trace'");
@@ -600,7 +606,8 @@ static int load_trace(Channel *c)
     text[got] = '\0';
     int ok = trace_parse(c, path, text, got);
     free(text);
-    if (!ok) trace_free(&c->trace);
+    if (ok) strcpy(c->trace.name, name);
+    else trace_free(&c->trace);
     return ok;
 }
 
