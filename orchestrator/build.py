@@ -48,6 +48,8 @@ MODELS = {
     "EnvironmentC": "c/environment.c",
     "DelayChannelC": "c/delay_channel.c",
     "NtsmControllerC": "c/ntsm_controller.c",
+    "WaveControllerC": "c/wave_controller.c",
+    "HandOperatorC": "c/hand_operator.c",
 }
 
 
@@ -77,7 +79,8 @@ class BuildError(RuntimeError):
 
 #: Each pythonfmu model that has a C twin (the same interface, the same results to the bit).
 C_TWINS = {"TwoLinkArm": "TwoLinkArmC", "NtsmController": "NtsmControllerC", "Operator": "OperatorC",
-           "Environment": "EnvironmentC", "DelayChannel": "DelayChannelC"}
+           "Environment": "EnvironmentC", "DelayChannel": "DelayChannelC", "WaveController": "WaveControllerC",
+           "HandOperator": "HandOperatorC"}
 
 
 def is_c_model(model: str) -> bool:

@@ -105,3 +105,17 @@ def recorded_run(file: Path, doc: dict, out: Path, figures_on: bool = False) -> 
         names = f.readline().strip().split(",")
     data = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)
     return metrics, {n: data[:, i] for i, n in enumerate(names)}
+
+
+def variant_documents(name: str) -> dict[str, tuple[Path, dict]]:
+    """Per variant of the bundled study ``name`` (or the one bundled scenario), its base
+    file and scenario document."""
+    import json
+
+    from orchestrator.study import read_study
+
+    file = SCENARIOS / name
+    if "base" not in json.loads(file.read_text()):
+        return {file.stem: (file, json.loads(file.read_text()))}
+    study = read_study(file)
+    return {n: (v.base or study.base, v.document) for n, v in study.variants.items()}

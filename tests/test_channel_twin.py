@@ -5,17 +5,15 @@ between steps, the same parameter checks; and every variant of the packet studie
 from __future__ import annotations
 
 import copy
-import json
 
 import numpy as np
 import pytest
 
-from conftest import SCENARIOS, Single
+from conftest import Single, variant_documents
 from orchestrator import build, loops
 from orchestrator.runner import simulate
 from orchestrator.scenario import from_document, with_overrides
 from orchestrator.slave import SlaveError
-from orchestrator.study import read_study
 
 #: Steps of 1 ms, and every fifth one a step of 0.7 ms then 1.3 ms: sends and deliveries
 #: inside a step, and at its ends (ns).
@@ -152,22 +150,13 @@ def _table(base, doc: dict, channel: str, loop: str) -> np.ndarray:
     return np.column_stack(table.table())
 
 
-def _documents(name: str) -> dict[str, tuple[object, dict]]:
-    """Per variant of the study ``name`` (or the one scenario), its base file and document."""
-    file = SCENARIOS / name
-    if "base" not in json.loads(file.read_text()):
-        return {file.stem: (file, json.loads(file.read_text()))}
-    study = read_study(file)
-    return {n: (v.base or study.base, v.document) for n, v in study.variants.items()}
-
-
-CASES = [(f, n) for f in ("packet_vs_continuous.json", "network_sweep.json", "trace.json") for n in _documents(f)]
+CASES = [(f, n) for f in ("packet_vs_continuous.json", "network_sweep.json", "trace.json") for n in variant_documents(f)]
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("study, variant", CASES, ids=[f"{f[:-5]}-{n}" for f, n in CASES])
 def test_every_variant_of_the_packet_studies_runs_to_the_bit_on_the_c_channel(fmus, study, variant):
-    base, doc = _documents(study)[variant]
+    base, doc = variant_documents(study)[variant]
     python = _table(base, doc, "DelayChannel", "python")
     assert python.shape[0] > 100
     for loop in ("python", "native"):

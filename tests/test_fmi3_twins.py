@@ -16,7 +16,8 @@ from orchestrator.face3 import package_c_fmi3
 
 PROJECT = Path(__file__).resolve().parents[1]
 SOURCES = {"TwoLinkArmC": "two_link_arm", "NtsmControllerC": "ntsm_controller", "DelayChannelC": "delay_channel",
-           "OperatorC": "operator", "EnvironmentC": "environment"}
+           "OperatorC": "operator", "EnvironmentC": "environment", "WaveControllerC": "wave_controller",
+           "HandOperatorC": "hand_operator"}
 STOP = "1.0"
 
 

@@ -30,7 +30,8 @@ TYPED = {"TwoLinkArm": ["Enumeration", "Integer"], "DelayChannel": ["Enumeration
          "WaveController": ["Enumeration"], "Operator": [], "HandOperator": ["Boolean", "Integer"],
          "Environment": ["Boolean"], "Recorder": [], "ThreeLinkArm": ["Integer"], "ThreeJointPdController": [],
          "TwoLinkArmC": ["Enumeration", "Integer"], "OperatorC": [], "EnvironmentC": ["Boolean"],
-         "DelayChannelC": ["Enumeration", "Integer"], "NtsmControllerC": ["Enumeration", "Integer"]}
+         "DelayChannelC": ["Enumeration", "Integer"], "NtsmControllerC": ["Enumeration", "Integer"],
+         "WaveControllerC": ["Enumeration"], "HandOperatorC": ["Boolean", "Integer"]}
 
 
 def _wrong_calls():

@@ -20,10 +20,11 @@ PACKETS = {"mode": 1, "delay_kind": 0, "d0": 0.05, "jitter_kind": 3, "jitter_sca
 CASES = {"DelayChannel-packets": ("DelayChannel", PACKETS), "DelayChannelC-packets": ("DelayChannelC", PACKETS),
          "DelayChannelC-trace": ("DelayChannelC", {**PACKETS, "delay_kind": 2, "trace": "wan_30s.csv"}),
          # the slave end's commanded position and the passivity controller's books are state too
-         "WaveController-slave-tdpa": ("WaveController", {"side": 1, "treatment": 2}),
-         "HandOperator-move": ("HandOperator", {"moves": 1, "move_start[1]": 0.1, "move_duration[1]": 0.2,
-                                                "move_x[1]": 1.0, "move_y[1]": 0.5}),
-         "HandOperator-drag": ("HandOperator", {"drag": True})}  # its reference the moving x_drag
+         **{f"{m}-slave-tdpa": (m, {"side": 1, "treatment": 2}) for m in ("WaveController", "WaveControllerC")},
+         **{f"{m}-move": (m, {"moves": 1, "move_start[1]": 0.1, "move_duration[1]": 0.2, "move_x[1]": 1.0,
+                              "move_y[1]": 0.5}) for m in ("HandOperator", "HandOperatorC")},
+         # its reference the moving x_drag
+         **{f"{m}-drag": (m, {"drag": True}) for m in ("HandOperator", "HandOperatorC")}}
 
 
 def _inputs(single: Single) -> list[dict[str, float]]:

@@ -54,7 +54,8 @@ CONTRACT["ThreeJointPdController"] = {
 for _model, _twin in build.C_TWINS.items():  # each C twin swaps in for its pythonfmu FMU
     CONTRACT[_twin] = CONTRACT[_model]
 #: The constant outputs of the laws without adaptive estimates (always 0).
-NO_SUCH_STATE = {m: {"W_norm", "omega_hat"} for m in ("PdDampingController", "PdPlusDampingController", "WaveController")}
+NO_SUCH_STATE = {m: {"W_norm", "omega_hat"}
+                 for m in ("PdDampingController", "PdPlusDampingController", "WaveController", "WaveControllerC")}
 
 #: Every option of each FMU, an Enumeration: parameter -> (its type, its items in value
 #: order 0, 1, ...), as docs/fmus.md lists them and scenarios write them.
@@ -68,11 +69,12 @@ _SLIDING = {"ddqr_source": ("ReceivedAcceleration", ["input", "low_pass", "from_
 OPTIONS = {"TwoLinkArm": _ARM, "TwoLinkArmC": _ARM, "DelayChannel": _CHANNEL, "DelayChannelC": _CHANNEL,
            "NtsmController": _SLIDING, "NtsmControllerC": _SLIDING, "Ntsm1Controller": _SLIDING,
            "Ntsm2Controller": _SLIDING,
-           "WaveController": {"side": ("WaveSide", ["master", "slave"]),
-                              "treatment": ("WaveTreatment", ["none", "delay_gain", "tdpa"])}}
+           **{m: {"side": ("WaveSide", ["master", "slave"]),
+                  "treatment": ("WaveTreatment", ["none", "delay_gain", "tdpa"])}
+              for m in ("WaveController", "WaveControllerC")}}
 #: The Integer parameters left: counts and seeds, no option among them.
 INTEGERS = {"TwoLinkArm": {"substeps"}, "TwoLinkArmC": {"substeps"}, "ThreeLinkArm": {"substeps"}, "DelayChannel": {"seed"},
-            "DelayChannelC": {"seed"}, "HandOperator": {"substeps", "moves"},
+            "DelayChannelC": {"seed"}, "HandOperator": {"substeps", "moves"}, "HandOperatorC": {"substeps", "moves"},
             **{m: {"rbf_nodes"} for m in ("NtsmController", "NtsmControllerC", "Ntsm1Controller", "Ntsm2Controller")}}
 
 FEEDTHROUGH = {m: m.removesuffix("C").endswith("Controller") or m.startswith(("Environment", "HandOperator"))

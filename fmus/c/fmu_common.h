@@ -73,7 +73,7 @@ static void say(const Host *h, fmi2Status status, const char *msg)
 }
 
 /* Logs that a parameter is out of range, in the Python FMUs' words; returns 0. */
-static int refuse(const Host *h, const char *name, const char *what, double value)
+static inline int refuse(const Host *h, const char *name, const char *what, double value)
 {
     char msg[160];
     snprintf(msg, sizeof msg, "parameter %s must be %s, got %.17g", name, what, value);
@@ -83,7 +83,7 @@ static int refuse(const Host *h, const char *name, const char *what, double valu
 
 /* Logs that the Enumeration parameter `name` is none of `items` ("0 a; 1 b", the
    words of teleopmodels.kinds.described); returns 0. */
-static int refuse_option(const Host *h, const char *name, const char *items, int value)
+static inline int refuse_option(const Host *h, const char *name, const char *items, int value)
 {
     char msg[200];
     snprintf(msg, sizeof msg, "%s must be one of %s; got %d", name, items, value);
@@ -172,6 +172,88 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const 
 {                                                                                                           \
     (void)n; (void)cats;                                                                                    \
     ((Instance *)c)->host.logging = on;                                                                     \
+    return fmi2OK;                                                                                          \
+}
+
+/* The life cycle of a model whose instance struct Instance keeps its state in a member
+   `s` with the fields `start_time` and `initializing`: the start time kept, initialization
+   mode entered, and left through `initialize(instance)` (0: a parameter refused, fmi2Error;
+   it also runs on every get in initialization mode, so the outputs follow the inputs set
+   so far), terminate, and reset to `defaults(&instance->s)`. */
+#define FMU_LIFECYCLE_FUNCTIONS(Instance, initialize, defaults)                                             \
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDef, fmi2Real tol, fmi2Real start,          \
+                               fmi2Boolean stopDef, fmi2Real stop)                                          \
+{                                                                                                           \
+    (void)tolDef; (void)tol; (void)stopDef; (void)stop;                                                     \
+    ((Instance *)c)->s.start_time = start;                                                                  \
+    return fmi2OK;                                                                                          \
+}                                                                                                           \
+fmi2Status fmi2EnterInitializationMode(fmi2Component c)                                                     \
+{                                                                                                           \
+    ((Instance *)c)->s.initializing = 1;                                                                    \
+    return fmi2OK;                                                                                          \
+}                                                                                                           \
+fmi2Status fmi2ExitInitializationMode(fmi2Component c)                                                      \
+{                                                                                                           \
+    Instance *x = c;                                                                                        \
+    if (!initialize(x)) return fmi2Error;                                                                   \
+    x->s.initializing = 0;                                                                                  \
+    return fmi2OK;                                                                                          \
+}                                                                                                           \
+fmi2Status fmi2Terminate(fmi2Component c) { (void)c; return fmi2OK; }                                       \
+fmi2Status fmi2Reset(fmi2Component c)                                                                       \
+{                                                                                                           \
+    defaults(&((Instance *)c)->s);                                                                          \
+    return fmi2OK;                                                                                          \
+}
+
+/* The Real accessors of a model whose Reals are the array `r` of its state (the
+   instance's member `s`) by value reference: `readable(vr)` and `settable(vr)` say which
+   may be got and set; a get in initialization mode first runs `initialize(instance)`
+   (the outputs follow the inputs set so far; 0: refused). */
+#define FMU_REAL_FUNCTIONS(Instance, initialize, readable, settable, NAMES, n)                              \
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real v[])           \
+{                                                                                                           \
+    Instance *x = c;                                                                                        \
+    if (x->s.initializing && !initialize(x)) return fmi2Error;                                              \
+    for (size_t i = 0; i < nvr; i++) {                                                                      \
+        if (!readable(vr[i])) return refuse_access(&x->host, "fmi2GetReal", vr[i], NAMES, n);               \
+        v[i] = x->s.r[vr[i]];                                                                               \
+    }                                                                                                       \
+    return fmi2OK;                                                                                          \
+}                                                                                                           \
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real v[])     \
+{                                                                                                           \
+    Instance *x = c;                                                                                        \
+    for (size_t i = 0; i < nvr; i++) {                                                                      \
+        if (!settable(vr[i])) return refuse_access(&x->host, "fmi2SetReal", vr[i], NAMES, n);               \
+        x->s.r[vr[i]] = v[i];                                                                               \
+    }                                                                                                       \
+    return fmi2OK;                                                                                          \
+}
+
+/* The Integer (and Enumeration) accessors of a model whose `integer(state, vr)` gives
+   the address of the Integer of value reference vr in its state (the instance's member
+   `s`), NULL for any other; refused ones are named from NAMES (n of them). */
+#define FMU_INTEGER_FUNCTIONS(Instance, integer, NAMES, n)                                                  \
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer v[])     \
+{                                                                                                           \
+    Instance *x = c;                                                                                        \
+    for (size_t i = 0; i < nvr; i++) {                                                                      \
+        const int *p = integer(&x->s, vr[i]);                                                               \
+        if (!p) return refuse_access(&x->host, "fmi2GetInteger", vr[i], NAMES, n);                          \
+        v[i] = *p;                                                                                          \
+    }                                                                                                       \
+    return fmi2OK;                                                                                          \
+}                                                                                                           \
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer v[]) \
+{                                                                                                           \
+    Instance *x = c;                                                                                        \
+    for (size_t i = 0; i < nvr; i++) {                                                                      \
+        int *p = integer(&x->s, vr[i]);                                                                     \
+        if (!p) return refuse_access(&x->host, "fmi2SetInteger", vr[i], NAMES, n);                          \
+        *p = v[i];                                                                                          \
+    }                                                                                                       \
     return fmi2OK;                                                                                          \
 }
 

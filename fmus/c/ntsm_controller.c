@@ -9,9 +9,9 @@
 #include <math.h>
 
 #include "fmu_common.h"
+#include "sampling.h"
 
 #define RBF_MAX 64
-#define TICKS 1e9
 
 /* Value references: Reals, except the Integers rbf_nodes (40) and ddqr_source (44). */
 enum {
@@ -53,8 +53,7 @@ typedef struct {
     /* the last sample: e, s, phi; the fed-forward acceleration and its filters */
     double e[2], s[2], phi[RBF_MAX], ddqr[2], since_sample;
     FirstOrder filters[2];
-    /* sampling, in ticks */
-    long long period, first, next;
+    Sampling sampling;
 } State;
 
 typedef struct {
@@ -66,8 +65,6 @@ typedef struct {
 static double sig(double x, double r) { return x != 0.0 ? copysign(pow(fabs(x), r), x) : 0.0; }
 
 static double norm2(double a, double b) { return sqrt(a * a + b * b); }
-
-static long long nearest_tick(double seconds) { return (long long)nearbyint(seconds * TICKS); }
 
 static void filter_update(FirstOrder *f, double dt, double u, double T)
 {
@@ -175,17 +172,6 @@ static void advance(State *s, double h)
     if (ns >= r[VR_MU]) s->omega += h * r[VR_XI] * ns;
 }
 
-/* ControllerFace.sample_due */
-static int sample_due(State *s, double t_end)
-{
-    if (!s->period) return 1;
-    long long now = nearest_tick(t_end);
-    if (now < s->next) return 0;
-    s->next = s->first + ((now - s->first) / s->period + 1) * s->period;
-    s->r[VR_NEXT_EVENT] = (double)s->next / TICKS;
-    return 1;
-}
-
 static void defaults(State *s)
 {
     static const double start[N_VR] = {
@@ -240,10 +226,7 @@ static int initialize(Controller *c)
     memset(s->W, 0, sizeof s->W);
     s->omega = 0.0;
     s->integral[0] = s->integral[1] = 0.0;
-    s->period = nearest_tick(s->r[VR_SAMPLE_PERIOD]);
-    s->first = nearest_tick(s->start_time);
-    s->next = s->first + s->period;
-    s->r[VR_NEXT_EVENT] = s->period ? (double)s->next / TICKS : INFINITY;
+    s->r[VR_NEXT_EVENT] = sampling_start(&s->sampling, s->r[VR_SAMPLE_PERIOD], s->start_time);
     evaluate(s);
     return 1;
 }
@@ -257,81 +240,24 @@ static void on_instantiate(Controller *c) { defaults(&c->s); }
 
 FMU_INSTANCE_FUNCTIONS(Controller, "NtsmControllerC", on_instantiate)
 
-fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDef, fmi2Real tol, fmi2Real start,
-                               fmi2Boolean stopDef, fmi2Real stop)
-{
-    (void)tolDef; (void)tol; (void)stopDef; (void)stop;
-    ((Controller *)c)->s.start_time = start;
-    return fmi2OK;
-}
-
-fmi2Status fmi2EnterInitializationMode(fmi2Component c)
-{
-    ((Controller *)c)->s.initializing = 1;
-    return fmi2OK;
-}
-
-fmi2Status fmi2ExitInitializationMode(fmi2Component c)
-{
-    Controller *x = c;
-    if (!initialize(x)) return fmi2Error;
-    x->s.initializing = 0;
-    return fmi2OK;
-}
-
-fmi2Status fmi2Terminate(fmi2Component c) { (void)c; return fmi2OK; }
-
-fmi2Status fmi2Reset(fmi2Component c)
-{
-    defaults(&((Controller *)c)->s);
-    return fmi2OK;
-}
+FMU_LIFECYCLE_FUNCTIONS(Controller, initialize, defaults)
 
 static int is_integer(fmi2ValueReference vr) { return vr == VR_RBF_NODES || vr == VR_DDQR_SOURCE; }
-
-fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[])
+static int readable(fmi2ValueReference k) { return k < N_VR && !is_integer(k); }
+/* the inputs and the parameters */
+static int settable(fmi2ValueReference k)
 {
-    Controller *x = c;
-    if (x->s.initializing && !initialize(x)) return fmi2Error; /* the outputs follow the inputs set so far */
-    for (size_t i = 0; i < n; i++) {
-        if (vr[i] >= N_VR || is_integer(vr[i])) return refuse_access(&x->host, "fmi2GetReal", vr[i], NAMES, N_VR);
-        v[i] = x->s.r[vr[i]];
-    }
-    return fmi2OK;
+    return k <= VR_DELAY_ACCEL || k == VR_SAMPLE_PERIOD || (k >= VR_K1_1 && k < N_VR && !is_integer(k));
 }
 
-fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[])
+FMU_REAL_FUNCTIONS(Controller, initialize, readable, settable, NAMES, N_VR)
+
+static int *integer(State *s, fmi2ValueReference vr)
 {
-    Controller *x = c;
-    for (size_t i = 0; i < n; i++) {
-        fmi2ValueReference k = vr[i];
-        int settable = k <= VR_DELAY_ACCEL || k == VR_SAMPLE_PERIOD || (k >= VR_K1_1 && k < N_VR && !is_integer(k));
-        if (!settable) return refuse_access(&x->host, "fmi2SetReal", k, NAMES, N_VR);
-        x->s.r[k] = v[i];
-    }
-    return fmi2OK;
+    return vr == VR_RBF_NODES ? &s->nodes : vr == VR_DDQR_SOURCE ? &s->source : NULL;
 }
 
-fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[])
-{
-    Controller *x = c;
-    for (size_t i = 0; i < n; i++) {
-        if (!is_integer(vr[i])) return refuse_access(&x->host, "fmi2GetInteger", vr[i], NAMES, N_VR);
-        v[i] = vr[i] == VR_RBF_NODES ? x->s.nodes : x->s.source;
-    }
-    return fmi2OK;
-}
-
-fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[])
-{
-    Controller *x = c;
-    for (size_t i = 0; i < n; i++) {
-        if (!is_integer(vr[i])) return refuse_access(&x->host, "fmi2SetInteger", vr[i], NAMES, N_VR);
-        if (vr[i] == VR_RBF_NODES) x->s.nodes = v[i];
-        else x->s.source = v[i];
-    }
-    return fmi2OK;
-}
+FMU_INTEGER_FUNCTIONS(Controller, integer, NAMES, N_VR)
 
 /* SlidingModeFace.do_step */
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior)
@@ -340,7 +266,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
     State *s = &((Controller *)c)->s;
     advance(s, h);
     s->since_sample += h;
-    if (sample_due(s, t + h)) {
+    if (sampling_due(&s->sampling, t + h, &s->r[VR_NEXT_EVENT])) {
         filter_accel(s, s->since_sample);
         s->since_sample = 0.0;
         evaluate(s);
