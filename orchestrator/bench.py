@@ -67,9 +67,11 @@ def _libcosim(folder: Path, system: System) -> tuple[float, float]:
     return float(words[0]), float(words[1])
 
 
-def bench(system: System, runs: int, names: list[str], libcosim: bool = False) -> tuple[Table, list[str]]:
-    """Time ``runs`` runs of ``system`` with each loop of ``names`` (and libcosim): the
-    table, and the lines of ratios to print under it."""
+def bench(system: System, runs: int, names: list[str], libcosim: bool = False,
+          twins: System | None = None) -> tuple[Table, list[str]]:
+    """Time ``runs`` runs of ``system`` with each loop of ``names`` (and libcosim; and
+    ``twins``, the same system on the C twins, with each loop): the table, and the
+    lines of ratios to print under it."""
     ex = system.experiment
     span = to_seconds(ex.stop - ex.start)
     if libcosim:
@@ -77,32 +79,37 @@ def bench(system: System, runs: int, names: list[str], libcosim: bool = False) -
             import libcosimpy  # noqa: F401
         except ImportError as exc:
             raise BenchError(f"--libcosim needs libcosimpy (pip install libcosimpy): {exc}") from None
-    timed: dict[str, list] = {name: [] for name in names}
+    # a column: (its label, the system, the loop)
+    columns = [(f"{n} loop", system, n) for n in names]
+    if twins is not None:
+        columns += [(f"{n} loop, C twins", twins, n) for n in names]
+    timed: dict[str, list] = {label: [] for label, _, _ in columns}
     cosim: list[tuple[float, float]] = []
     with tempfile.TemporaryDirectory(prefix="teleop_bench_") as tmp:
         folder = ssp.export(system, Path(tmp) / "ssp") if libcosim else None
         for _ in range(runs):
-            for name in names:
-                timed[name].append(simulate(system, loop=name)[0])
+            for label, sys_, loop in columns:
+                timed[label].append(simulate(sys_, loop=loop)[0])
             if folder is not None:
                 cosim.append(_libcosim(folder, system))
-    profiled = {name: simulate(system, profile=True, loop=name)[0] for name in names}
-    dry = {name: simulate(system, loop=name, dry=True)[0].loop_time for name in names}
-    steps = timed[names[0]][0].steps
+    profiled = {label: simulate(sys_, profile=True, loop=loop)[0] for label, sys_, loop in columns}
+    dry = {label: simulate(sys_, loop=loop, dry=True)[0].loop_time for label, sys_, loop in columns}
+    labels = [label for label, _, _ in columns]
+    steps = timed[labels[0]][0].steps
     table = Table(title=f"{system.file.name}: {span:g} s simulated, {steps} steps of "
                         f"{to_seconds(ex.step) * 1e3:g} ms ({ex.coupling}), {runs} runs each")
     table.add_column("figure")
-    for name in names:
-        table.add_column(f"{name} loop", justify="right")
+    for label in labels:
+        table.add_column(label, justify="right")
     if cosim:
         table.add_column("libcosim", justify="right")
-    wall = {n: statistics.median(r.wall_time for r in timed[n]) for n in names}
-    stepping = {n: statistics.median(r.loop_time for r in timed[n]) for n in names}
-    inside = {n: sum(profiled[n].fmu_time.values()) for n in names}
+    wall = {n: statistics.median(r.wall_time for r in timed[n]) for n in labels}
+    stepping = {n: statistics.median(r.loop_time for r in timed[n]) for n in labels}
+    inside = {n: sum(profiled[n].fmu_time.values()) for n in labels}
     peer = (statistics.median(w for w, _ in cosim), statistics.median(s for _, s in cosim)) if cosim else None
 
     def row(label: str, ours, theirs: str = "") -> None:
-        table.add_row(label, *(ours(n) for n in names), *((theirs or "-",) if cosim else ()))
+        table.add_row(label, *(ours(n) for n in labels), *((theirs or "-",) if cosim else ()))
 
     row("wall time, median (s)", lambda n: f"{wall[n]:.3f}", peer and f"{peer[0]:.3f}")
     row("wall time, min / max (s)",
@@ -112,18 +119,25 @@ def bench(system: System, runs: int, names: list[str], libcosim: bool = False) -
     row("stepping, median (s)", lambda n: f"{stepping[n]:.3f}", peer and f"{peer[1]:.3f}")
     row("real-time factor of stepping", lambda n: f"{span / stepping[n]:.2f}", peer and f"{span / peer[1]:.2f}")
     row("set-up and end, median (s)", lambda n: f"{wall[n] - stepping[n]:.3f}", peer and f"{peer[0] - peer[1]:.3f}")
-    for instance in profiled[names[0]].fmu_time:
+    for instance in profiled[labels[0]].fmu_time:
         row(f"inside {instance} (s, profiled)", lambda n: f"{profiled[n].fmu_time[instance]:.3f}")
     row("inside all FMU calls (s, profiled)", lambda n: f"{inside[n]:.3f}")
     row("loop and observers per step (us, dry run)", lambda n: f"{dry[n] / steps * 1e6:.2f}")
     row("loop and observers, share of stepping", lambda n: f"{dry[n] / stepping[n]:.0%}")
     notes = []
-    if len(names) == 2:
-        notes.append(f"native / python loop: {wall['python'] / wall['native']:.2f} times faster in wall time, "
-                     f"{stepping['python'] / stepping['native']:.2f} in stepping")
+    for suffix in ("", ", C twins") if twins is not None else ("",):
+        if len(names) == 2:
+            py, nat = f"python loop{suffix}", f"native loop{suffix}"
+            notes.append(f"native / python loop{suffix}: {wall[py] / wall[nat]:.2f} times faster in wall time, "
+                         f"{stepping[py] / stepping[nat]:.2f} in stepping")
+    if twins is not None:
+        for n in names:
+            notes.append(f"C twins / pythonfmu FMUs, {n} loop: {wall[f'{n} loop'] / wall[f'{n} loop, C twins']:.2f} "
+                         f"times faster in wall time, "
+                         f"{stepping[f'{n} loop'] / stepping[f'{n} loop, C twins']:.2f} in stepping")
     if peer:
-        best = min(names, key=lambda n: stepping[n])
-        notes.append(f"{best} loop / libcosim: {peer[1] / stepping[best]:.2f} times faster in stepping, "
+        best = min(labels, key=lambda n: stepping[n])
+        notes.append(f"{best} / libcosim: {peer[1] / stepping[best]:.2f} times faster in stepping, "
                      f"{peer[0] / wall[best]:.2f} in wall time")
     return table, notes
 

@@ -177,6 +177,8 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument("--rtf", type=_positive(float), metavar="X", help="the factor of --realtime (default 1)")
     bench.add_argument("--libcosim", action="store_true",
                        help="time libcosim on the system exported as SSP too (needs libcosimpy; compare with --coupling jacobi)")
+    bench.add_argument("--c-twins", action="store_true",
+                       help="time the scenario with every model that has a C twin on it too, side by side")
     return parser
 
 
@@ -194,7 +196,8 @@ def _bench(args, console: Console) -> None:
         from .bench import bench_realtime
         table, notes = bench_realtime(system, args.runs or 3, loops_to_time(args.loop), args.rtf or 1.0)
     else:
-        table, notes = bench(system, args.runs or 5, loops_to_time(args.loop), args.libcosim)
+        twins = load_system(args.scenario, args.stop, args.step, args.coupling, c_twins=True) if args.c_twins else None
+        table, notes = bench(system, args.runs or 5, loops_to_time(args.loop), args.libcosim, twins)
     console.print(table)
     for line in notes:
         console.print(line)

@@ -36,7 +36,7 @@ from .loops.pacing import Pace
 from .observers import Observer
 from .observers.progress import terminal_progress
 from .observers.recorder import FLUSH_SECONDS, Recorder
-from .scenario import ScenarioError, System, load, with_overrides
+from .scenario import ScenarioError, System, from_document, load, read_json, with_overrides
 from .writers import FORMATS, Column
 from .writers.memory import Table
 
@@ -45,12 +45,18 @@ LOG = logging.getLogger("orchestrator")
 
 def load_system(file: Path | str, stop: float | None = None, step: float | None = None,
                 coupling: str | None = None, record_interval: float | None = None,
-                formats: Sequence[str] | None = None) -> System:
+                formats: Sequence[str] | None = None, c_twins: bool = False) -> System:
     """Read a scenario (building the project's FMUs it needs), or an SSP archive or
-    folder, with the overrides of :func:`~orchestrator.scenario.with_overrides`."""
+    folder, with the overrides of :func:`~orchestrator.scenario.with_overrides`.
+    ``c_twins``: every model of a scenario file that has a C twin runs the twin
+    (:func:`~orchestrator.build.with_c_twins`)."""
     file = Path(file)
-    system = ssp.load(file, build.resolve_model, step) if file.suffix == ".ssp" or file.is_dir() \
-        else load(file, build.resolve_model)
+    if file.suffix == ".ssp" or file.is_dir():
+        system = ssp.load(file, build.resolve_model, step)
+    elif c_twins:
+        system = from_document(file, build.with_c_twins(read_json(file)), build.resolve_model)
+    else:
+        system = load(file, build.resolve_model)
     return with_overrides(system, stop, step, coupling, record_interval, formats)
 
 

@@ -228,6 +228,16 @@ def test_bench_times_both_loops_and_libcosim_side_by_side(fmus):
         assert "libcosim" in out and "native loop / libcosim:" in out
 
 
+def test_bench_times_the_c_twins_beside_the_pythonfmu_fmus(fmus):
+    proc = subprocess.run([sys.executable, "-m", "orchestrator", "bench", str(SCENARIOS / "wall_contact_wave.json"),
+                           "--stop", "0.05", "--runs", "1", "--loop", "python", "--c-twins"],
+                          cwd=PROJECT, capture_output=True, text=True, timeout=300, env={**os.environ, "COLUMNS": "200"})
+    assert proc.returncode == 0, proc.stderr
+    out = proc.stdout
+    assert "python loop, C twins" in out and "inside operator" in out, out
+    assert "C twins / pythonfmu FMUs, python loop:" in out
+
+
 def test_the_native_paper_scenario_is_the_paper_scenario_to_the_bit(tmp_path, fmus):
     runs = {}
     for name in ("paper", "paper_native"):
