@@ -11,7 +11,7 @@ from __future__ import annotations
 import hashlib
 import zipfile
 from pathlib import Path
-from typing import Iterable
+from typing import Callable, Iterable
 
 #: Bytes an archive may expand to.
 MAX_UNPACKED = 1 << 30
@@ -41,15 +41,44 @@ def check(archive: zipfile.ZipFile) -> None:
                                   f"times, to {m.file_size / 2**20:.0f} MiB (at most {MAX_RATIO} times)")
 
 
+#: Digests computed in this process: (kind, file identity) -> digest (see :func:`_once`).
+_DIGESTS: dict[tuple, str] = {}
+
+
+def identity(path: Path) -> tuple:
+    """What tells one state of a file from another: its resolved path, device, inode,
+    size, and modification and change times in ns."""
+    st = Path(path).stat()
+    return str(Path(path).resolve()), st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns
+
+
+def _once(kind: str, path: Path, compute: Callable[[Path], str]) -> str:
+    """``compute(path)``, once per state of the file in this process
+    (:func:`identity`), so a file rewritten (in place or replaced) is digested again. A run asks for its FMUs' digests several times
+    (``resolved.json``, ``run.json``) and a study's worker for the same FMUs in every
+    task: unzipping them each time cost a short run 10-15 % of its wall time."""
+    key = (kind, *identity(path))
+    if key not in _DIGESTS:
+        _DIGESTS[key] = compute(Path(path))
+    return _DIGESTS[key]
+
+
 def content_digest(fmu: Path) -> str:
     """SHA-256 of an FMU's content except its modelDescription.xml (whose GUID and date
     change on every pythonfmu build): equal digests mean the same model code."""
-    h = hashlib.sha256()
-    with zipfile.ZipFile(fmu) as z:
-        for name in sorted(z.namelist()):
-            if name != "modelDescription.xml":
-                h.update(name.encode() + b"\0" + z.read(name))
-    return h.hexdigest()
+    def compute(path: Path) -> str:
+        h = hashlib.sha256()
+        with zipfile.ZipFile(path) as z:
+            for name in sorted(z.namelist()):
+                if name != "modelDescription.xml":
+                    h.update(name.encode() + b"\0" + z.read(name))
+        return h.hexdigest()
+    return _once("content", fmu, compute)
+
+
+def file_digest(path: Path) -> str:
+    """SHA-256 of a file's bytes (computed once per state of the file, as :func:`content_digest`)."""
+    return _once("file", path, lambda p: hashlib.sha256(p.read_bytes()).hexdigest())
 
 
 def packed_names(fmus: Iterable[Path]) -> dict[Path, str]:

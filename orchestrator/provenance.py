@@ -21,10 +21,6 @@ PACKAGES = ("fmpy", "pythonfmu", "numpy", "scipy", "matplotlib", "pyarrow", "jso
             "distributed", "platformdirs")
 
 
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
 @lru_cache(maxsize=1)
 def _compiler() -> dict | None:
     from .packaging import c_compiler_version
@@ -64,11 +60,11 @@ def provenance(system: System, argv: list[str]) -> dict:
     fmus = {}
     for inst in system.instances.values():
         fmus.setdefault(str(inst.fmu), {"model": inst.md.modelName, "guid": inst.md.guid,
-                                        "sha256": _sha256(inst.fmu), "content_sha256": archives.content_digest(inst.fmu),
+                                        "sha256": archives.file_digest(inst.fmu), "content_sha256": archives.content_digest(inst.fmu),
                                         "code": isolation.code_digests(inst.fmu), "instances": []})["instances"].append(inst.name)
     return {
         "scenario": {"file": str(system.file),  # a document from the Python API has no file
-                     "sha256": _sha256(system.file) if system.file.is_file() else None},
+                     "sha256": hashlib.sha256(system.file.read_bytes()).hexdigest() if system.file.is_file() else None},
         "fmus": list(fmus.values()),
         "project": project_version(),
         "packages": {p: build.installed_version(p) for p in PACKAGES},

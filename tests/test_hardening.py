@@ -451,3 +451,29 @@ def test_a_channel_refuses_a_trace_in_continuous_mode(fmus, caplog, model):
     with pytest.raises(Exception, match="fmi2ExitInitializationMode"):
         c.start()
     assert "delay_kind trace needs mode packet" in caplog.text
+
+
+def test_an_fmus_digest_is_computed_once_and_again_when_the_file_changes(tmp_path, monkeypatch):
+    import os
+    import zipfile
+
+    from orchestrator import archives
+
+    fmu = tmp_path / "m.fmu"
+
+    def write(text: str, mtime_ns: int) -> None:
+        with zipfile.ZipFile(fmu, "w") as z:
+            z.writestr("modelDescription.xml", "<x/>")
+            z.writestr("binaries/code", text)
+        os.utime(fmu, ns=(mtime_ns, mtime_ns))
+
+    write("first", 10**18)
+    first = archives.content_digest(fmu)
+    reads = []
+    monkeypatch.setattr(zipfile.ZipFile, "read", lambda self, name: reads.append(name) or b"")
+    assert archives.content_digest(fmu) == first and reads == []  # the same file: not read again
+    monkeypatch.undo()
+    write("other", 10**18 + 1)  # same size, same inode, another time: read again
+    assert archives.content_digest(fmu) != first
+    write("first", 10**18 + 2)
+    assert archives.content_digest(fmu) == first
