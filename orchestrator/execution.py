@@ -1,7 +1,8 @@
 """An execution: a system's FMU instances alive, bound to the value layout.
 
 Entering an :class:`Execution` unzips each FMU file once into a private temporary
-folder, claims the Python code it bundles (:func:`orchestrator.isolation.claim`),
+folder (in a process that called :func:`keep_unpacked`, once per process: a study's
+worker runs the same FMUs in every variant), claims the Python code it bundles (:func:`orchestrator.isolation.claim`),
 instantiates every instance (``fmi2Instantiate``, ``fmi2SetupExperiment``
 with the experiment's start and stop time), sets its start values, and binds its
 connected inputs and read outputs to preallocated buffers: the outputs to the
@@ -12,6 +13,7 @@ input or a tunable parameter (:func:`settable`).
 """
 from __future__ import annotations
 
+import atexit
 import logging
 import shutil
 import tempfile
@@ -23,7 +25,7 @@ from fmpy.model_description import ScalarVariable
 
 from teleopmodels.timebase import to_seconds
 
-from . import isolation
+from . import archives, isolation
 from .layout import ValueLayout
 from .scenario import System
 from .slave import Slave
@@ -31,6 +33,25 @@ from .slave3 import Slave3
 from .variables import is_fmi3
 
 LOG = logging.getLogger("orchestrator")
+
+#: FMU file (:func:`.archives.identity`) -> the folder it is unzipped in, kept across the
+#: executions of this process once :func:`keep_unpacked` is called (None: not kept), and
+#: the folder they are in.
+_unpacked: dict[tuple, Path] | None = None
+_unpacked_root: Path | None = None
+
+
+def keep_unpacked() -> None:
+    """From now on, unzip each FMU file once in this process and keep it unzipped for the
+    executions that follow (in a private temporary folder, removed when the process
+    exits): a study's worker saves unzipping every FMU of every variant again. A file
+    rewritten is another file, unzipped again; the Python code it bundles is claimed at
+    every execution as before (:func:`.isolation.claim`)."""
+    global _unpacked, _unpacked_root
+    if _unpacked is None:
+        _unpacked_root = Path(tempfile.mkdtemp(prefix="teleop_unpacked_"))
+        atexit.register(shutil.rmtree, _unpacked_root, True)
+        _unpacked = {}
 
 
 def settable(system: System, name: str) -> tuple[str, ScalarVariable]:
@@ -83,8 +104,7 @@ class Execution:
         unzipped: dict[Path, Path] = {}
         for name, inst in self.system.instances.items():
             if inst.fmu not in unzipped:
-                target = self._workdir / f"{len(unzipped)}_{inst.fmu.stem}"
-                unzipped[inst.fmu] = Path(extract(str(inst.fmu), str(target)))
+                unzipped[inst.fmu] = self._unzip(inst.fmu, len(unzipped))
                 isolation.claim(name, inst.fmu, unzipped[inst.fmu])
             slave = Slave3(inst, unzipped[inst.fmu]) if is_fmi3(inst.md) else Slave(name, inst.md, unzipped[inst.fmu])
             self.slaves[name] = slave
@@ -98,6 +118,15 @@ class Execution:
                        [inst.variables[v].valueReference for v in out_names],
                        [inst.variables[v].type for v in out_names], self.values[offset:offset + len(out_names)])
             self.fills[name] = (inputs, sources)
+
+    def _unzip(self, fmu: Path, k: int) -> Path:
+        """The folder ``fmu`` (the ``k``-th FMU file of the system) is unzipped in."""
+        if _unpacked is None:
+            return Path(extract(str(fmu), str(self._workdir / f"{k}_{fmu.stem}")))
+        key = archives.identity(fmu)
+        if key not in _unpacked:
+            _unpacked[key] = Path(extract(str(fmu), str(_unpacked_root / f"{len(_unpacked)}_{fmu.stem}")))
+        return _unpacked[key]
 
     def set(self, name: str, value: float | int | bool) -> None:
         """Write ``name`` (:func:`settable`; an Enumeration by its value) before the next step."""

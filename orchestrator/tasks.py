@@ -117,10 +117,14 @@ def _worker_fmus(fmus: Mapping[str, bytes]) -> Path:
 
 def run_task(task: Task, fmus: Mapping[str, bytes] | None = None) -> TaskResult:
     """Run one task (a worker's entry point), with its FMUs' bytes given apart when
-    ``fmus`` is (Dask resolves futures in a task's arguments, not inside it); errors
-    come back as text."""
+    ``fmus`` is (Dask resolves futures in a task's arguments, not inside it: a Dask
+    worker, which keeps its FMUs unzipped across its tasks); errors come back as text."""
     from .runner import run_scenario, table_recorder  # here: a worker imports what it runs
 
+    from .execution import keep_unpacked
+
+    if fmus is not None:  # on a Dask worker: its next tasks run the same FMUs, unzipped once
+        keep_unpacked()
     theirs, ours = task.origin.get("code"), code_digest()
     if theirs != ours:  # checked before anything runs or is written
         return TaskResult(task.name, error=f"{OtherCode.__name__}: this worker runs other code than the study's "

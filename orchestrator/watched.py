@@ -35,12 +35,14 @@ from .tasks import Task, TaskResult, files_of, run_task
 
 def _serve(connection: Connection, tmp: str) -> None:
     """The worker's loop: run each task received, send its result back, until None."""
+    from .execution import keep_unpacked
     from .runner import hold_signals  # here: the worker imports what it runs
 
     supervisor.die_with_parent()
     os.setpgid(0, 0)  # a terminal's Ctrl-C reaches the worker once, through the study
     hold_signals()  # one that comes between runs or as a run sets up stops that run
     os.environ["TMPDIR"] = tempfile.tempdir = tmp  # FMUs unpack here: removed whatever happens
+    keep_unpacked()  # once for all the study's variants
     while (task := connection.recv()) is not None:
         connection.send(run_task(task))
 
@@ -64,15 +66,26 @@ class Worker:
 
     def __exit__(self, *exc) -> None:
         try:
-            if self._connection is not None:
-                try:
-                    self._connection.send(None)
-                except OSError:
-                    pass
-                self._process.join(10)
-            self._stop()
+            self.close()
         finally:
             self._signals.__exit__(*exc)
+
+    def prestart(self) -> "Worker":
+        """Start the worker process now, without waiting for it: it imports what it runs
+        (about a second) while the study packs its tasks. Enter the worker to use it, or
+        :meth:`close` it."""
+        self._start()
+        return self
+
+    def close(self) -> None:
+        """End the worker process (asked to, then killed after 10 s)."""
+        if self._connection is not None:
+            try:
+                self._connection.send(None)
+            except OSError:
+                pass
+            self._process.join(10)
+        self._stop()
 
     def _pid(self) -> int | None:
         process = self._process
