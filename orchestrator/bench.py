@@ -178,15 +178,14 @@ def loops_to_time(choice: str) -> list[str]:
 def bench_study(study, overrides: dict, workers: list[int], rounds: int = 2) -> tuple[Table, list[str]]:
     """A study's overhead and scaling, in ``rounds`` rounds (medians given): each round
     runs the variants one by one in this process (the sum of their wall times), then the
-    whole study on a local Dask cluster of each number of ``workers``, its start
-    included (fresh results folders: nothing cached). The machine's speed drifts over
-    minutes, so the configurations alternate within each round."""
-    from .engine import Engine
+    whole study as ``compare --jobs N`` runs it for each number of ``workers`` (1: one
+    watched worker process, more: a local Dask cluster of that many), everything
+    included (packing, the worker's or cluster's start, writing the results; fresh
+    results folders: nothing cached). The machine's speed drifts over minutes, so the
+    configurations alternate within each round."""
     from .runner import run_scenario
     from .scenario import with_overrides
-    from .study import pack, variant_system
-    from .study_folder import write_back
-    from .tasks import code_digest
+    from .study import run_study, variant_system
 
     names = list(study.variants)
     single: list[float] = []
@@ -200,12 +199,7 @@ def bench_study(study, overrides: dict, workers: list[int], rounds: int = 2) -> 
             single.append(total)
             for n in workers:
                 t0 = time.perf_counter()
-                with Engine(n) as eng:  # the cluster's start is part of the study's time
-                    loop, code, files = loops.choose("auto"), code_digest(), {}
-                    tasks = [pack(study, study.variants[v], overrides, loop, code, files) for v in names]
-                    out = Path(tmp) / f"study{n}_{k}"
-                    for r in eng.run(tasks):
-                        write_back(out, r)
+                run_study(study, Path(tmp) / f"study{n}_{k}", n, overrides)
                 walls[n].append(time.perf_counter() - t0)
     base = statistics.median(single)
     med = {n: statistics.median(w) for n, w in walls.items()}
@@ -216,7 +210,8 @@ def bench_study(study, overrides: dict, workers: list[int], rounds: int = 2) -> 
     table.add_row("each variant's run, one after the other (sum of their wall times)",
                   f"{base:.2f} ({', '.join(f'{x:.1f}' for x in single)})", "1.00")
     for n, w in med.items():
-        table.add_row(f"the study on {n} local Dask worker{'s' if n > 1 else ''}",
+        how = "one watched worker process" if n == 1 else f"{n} local Dask workers"
+        table.add_row(f"the study with --jobs {n} ({how})",
                       f"{w:.2f} ({', '.join(f'{x:.1f}' for x in walls[n])})", f"{w / base:.3f}")
     notes = [f"{n} workers: {med[workers[0]] / med[n]:.2f} times the throughput of {workers[0]}" for n in workers[1:]]
     return table, notes

@@ -25,6 +25,7 @@ import dataclasses
 import logging
 import shutil
 import tempfile
+import threading
 import time
 from dataclasses import dataclass
 from typing import Callable, Iterable, Iterator
@@ -93,7 +94,8 @@ class Progress:
 
 class Engine:
     """A Dask client, on an embedded ``LocalCluster`` of ``jobs`` workers or on the
-    cluster at ``scheduler``; a context manager that closes what it started."""
+    cluster at ``scheduler``; a context manager that closes what it started. Entering it
+    starts the cluster, or waits for the start :meth:`prestart` began."""
 
     def __init__(self, jobs: int, scheduler: str | None = None) -> None:
         self.jobs, self.scheduler = jobs, scheduler
@@ -101,8 +103,34 @@ class Engine:
         self._cluster = None
         self._tmp = ""
         self._config = None
+        self._starting: threading.Thread | None = None
+        self._failed: BaseException | None = None
+
+    def prestart(self) -> "Engine":
+        """Begin starting the cluster in a background thread and return: a local
+        cluster takes seconds to come up (its worker processes import this package),
+        which a study spends packing its tasks meanwhile. Enter the engine to use it,
+        or :meth:`close` it."""
+        def start() -> None:
+            try:
+                self._start()
+            except BaseException as exc:  # noqa: BLE001 - raised again where the engine is entered
+                self._failed = exc
+        self._starting = threading.Thread(target=start, name="teleop-dask-start", daemon=True)
+        self._starting.start()
+        return self
 
     def __enter__(self) -> "Engine":
+        if self._starting is None:
+            self._start()
+        else:
+            self._starting.join()
+            if self._failed is not None:
+                self.close()
+                raise self._failed
+        return self
+
+    def _start(self) -> None:
         import dask.config
         from distributed import Client, LocalCluster
 
@@ -120,21 +148,34 @@ class Engine:
                                          dashboard_address=":0", silence_logs=logging.CRITICAL,
                                          env={"TMPDIR": self._tmp})
             self.client = Client(self._cluster)
-        return self
 
     def __exit__(self, *exc) -> None:
-        if self.client is not None:
-            self.client.close()
-        if self._cluster is not None:
-            nanny = logging.getLogger("distributed.nanny")
-            level = nanny.level
-            nanny.setLevel(logging.ERROR)  # a worker stopped in a run is killed: no warning of it
-            try:
-                self._cluster.close()
-            finally:
-                nanny.setLevel(level)
-                self._config.__exit__(None, None, None)
+        self.close()
+
+    def close(self) -> None:
+        """Close what the engine started (a cluster still starting: once it is up)."""
+        if self._starting is not None:
+            self._starting.join()
+            self._starting = None
+        client, cluster, config, self.client, self._cluster, self._config = \
+            self.client, self._cluster, self._config, None, None, None
+        try:
+            if client is not None:
+                client.close()
+            if cluster is not None:
+                nanny = logging.getLogger("distributed.nanny")
+                level = nanny.level
+                nanny.setLevel(logging.ERROR)  # a worker stopped in a run is killed: no warning of it
+                try:
+                    cluster.close()
+                finally:
+                    nanny.setLevel(level)
+        finally:
+            if config is not None:
+                config.__exit__(None, None, None)
+            if self._tmp:
                 shutil.rmtree(self._tmp, ignore_errors=True)
+                self._tmp = ""
 
     @property
     def dashboard(self) -> str | None:

@@ -380,13 +380,30 @@ def _run(study: Study, out: Path, jobs: int, overrides: Mapping[str, Any] | None
     code = tasks.code_digest()
     results: dict[str, VariantResult] = {}
     todo, files = [], {}
-    for variant in study.variants.values():
-        task = pack(study, variant, overrides or {}, loop, code, files)
-        hit = _cached(out, task)
-        if hit is not None:
-            results[variant.name] = hit
-        else:
-            todo.append(task)
+    # the workers come up while the tasks are packed (at most one per variant; closed
+    # unused when every variant's results are there already)
+    if jobs > 1 or scheduler:
+        eng, worker = engine.Engine(min(jobs, len(study.variants)), scheduler).prestart(), None
+    else:
+        eng, worker = None, watched.Worker().prestart()
+    try:
+        for variant in study.variants.values():
+            task = pack(study, variant, overrides or {}, loop, code, files)
+            hit = _cached(out, task)
+            if hit is not None:
+                results[variant.name] = hit
+            else:
+                todo.append(task)
+        return _run_tasks(study, out, report, todo, results, eng or worker)
+    finally:
+        (eng or worker).close()
+
+
+def _run_tasks(study: Study, out: Path, report: Callable[[engine.Progress], None] | None,
+               todo: list[tasks.Task], results: dict[str, VariantResult],
+               runner: engine.Engine | watched.Worker) -> dict[str, VariantResult]:
+    """Run the tasks ``todo`` on ``runner`` (a Dask engine, or one watched worker) beside
+    the ``results`` read back; write each into ``out``."""
     if len(results):
         LOG.info("%d of %d variants already done (the same content): not run again", len(results), len(study.variants))
     total, done, failed = len(study.variants), len(results), 0
@@ -399,8 +416,8 @@ def _run(study: Study, out: Path, jobs: int, overrides: Mapping[str, Any] | None
         results[r.name] = VariantResult(r.name, r.metrics, r.series, r.error)
         done, failed = done + 1, failed + (r.error is not None)
 
-    if todo and jobs <= 1 and not scheduler:
-        with watched.Worker() as worker:  # a crash, hang or exit in an FMU is one failed variant
+    if todo and isinstance(runner, watched.Worker):
+        with runner as worker:  # a crash, hang or exit in an FMU is one failed variant
             for task in todo:
                 if report:
                     report(engine.Progress(done, 1, failed, total))
@@ -411,8 +428,7 @@ def _run(study: Study, out: Path, jobs: int, overrides: Mapping[str, Any] | None
                                          "finish", worker.interrupts[0])
     elif todo:
         # a signal stops the study within half a second: what finished is kept, the rest cancelled
-        with supervisor.forwarding(lambda: None) as interrupts, \
-                engine.Engine(min(jobs, len(todo)), scheduler) as eng:  # no idle workers started
+        with supervisor.forwarding(lambda: None) as interrupts, runner as eng:
             for r in eng.run(todo, report and (lambda p: report(engine.Progress(done, p.running, failed, total,
                                                                                 p.dashboard))),
                              stop=lambda: bool(interrupts)):

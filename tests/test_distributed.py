@@ -192,7 +192,8 @@ def test_bench_measures_a_studys_overhead_and_scaling(tmp_path, fmus):
     proc = subprocess.run([sys.executable, "-m", "orchestrator", "bench", str(_study(tmp_path, stop=0.1)), "--runs", "1"],
                           cwd=PROJECT, capture_output=True, text=True, timeout=600, env={**os.environ, "COLUMNS": "200"})
     assert proc.returncode == 0, proc.stderr
-    assert "one after the other" in proc.stdout and "the study on 2 local Dask workers" in proc.stdout
+    assert "one after the other" in proc.stdout and "the study with --jobs 2 (2 local Dask workers)" in proc.stdout
+    assert "the study with --jobs 1 (one watched worker process)" in proc.stdout
     assert "2 workers:" in proc.stdout and "times the throughput of 1" in proc.stdout
 
 
@@ -215,3 +216,34 @@ def test_sigterm_during_a_study_on_dask_stops_it_keeping_what_finished(tmp_path,
     assert 1 <= len(done) < 6 and not (out / "comparison.csv").exists()
     assert all(json.loads((d / "run.json").read_text())["status"] == "complete" for d in done)
     assert "WARNING" not in stderr
+
+
+_UNZIPS = """
+import json, sys
+import numpy as np
+from orchestrator import execution
+from orchestrator.runner import load_system, simulate
+
+unzipped = []
+extract = execution.extract
+execution.extract = lambda fmu, target: unzipped.append(fmu) or extract(fmu, target)
+system = load_system(sys.argv[1], stop=0.05)
+files = len({inst.fmu for inst in system.instances.values()})
+tables = [np.column_stack(simulate(system)[1].table())]
+per_run = [len(unzipped)]
+execution.keep_unpacked()  # as a study's worker does
+for _ in range(2):
+    tables.append(np.column_stack(simulate(system)[1].table()))
+    per_run.append(len(unzipped) - sum(per_run))
+print(json.dumps({"files": files, "per_run": per_run, "root": str(execution._unpacked_root),
+                  "same": all(np.array_equal(tables[0], t) for t in tables)}))
+"""
+
+
+def test_a_worker_unzips_each_fmu_once_for_all_its_runs(fmus):
+    proc = subprocess.run([sys.executable, "-c", _UNZIPS, str(SCENARIOS / "paper.json")], cwd=PROJECT,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    got = json.loads(proc.stdout.splitlines()[-1])
+    assert got["files"] >= 4 and got["per_run"] == [got["files"], got["files"], 0] and got["same"]
+    assert not Path(got["root"]).exists()  # removed when the process ended

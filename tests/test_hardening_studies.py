@@ -134,7 +134,7 @@ def test_seeds_and_samples_out_of_reach_are_refused_naming_the_path(tmp_path, fa
     assert err.value.path == path
 
 
-def test_a_study_starts_no_more_workers_than_it_has_variants_to_run(tmp_path, monkeypatch, fmus):
+def test_a_study_starts_no_more_workers_than_it_has_variants(tmp_path, monkeypatch, fmus):
     from orchestrator import engine
     from orchestrator.study import run_study
 
@@ -143,6 +143,12 @@ def test_a_study_starts_no_more_workers_than_it_has_variants_to_run(tmp_path, mo
     class Inline:  # stands for the Dask engine: records its size, runs the tasks here
         def __init__(self, jobs, scheduler=None):
             started.append(jobs)
+
+        def prestart(self):
+            return self
+
+        def close(self):
+            pass
 
         def __enter__(self):
             return self
