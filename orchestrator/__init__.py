@@ -24,11 +24,11 @@ What is connected, how it is stepped, what is recorded, each in its own place:
 
 Time is the integer tick count of :mod:`teleopmodels.timebase`, shared with the FMUs.
 
-The Python API (docs/python-api.md): :func:`run` and :func:`compare` (:mod:`.api`), the
+The Python API (docs/python-api.md): :func:`run`, :func:`compare` and :func:`cluster` (:mod:`.api`), the
 :class:`Result` of a run, and :class:`Simulation` (:mod:`.stepwise`), a system stepped
 from Python.
 """
-from .api import Result, compare, run
+from .api import Result, cluster, compare, run
 from .stepwise import Simulation
 
-__all__ = ["Result", "Simulation", "compare", "run"]
+__all__ = ["Result", "Simulation", "cluster", "compare", "run"]

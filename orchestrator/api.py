@@ -128,25 +128,47 @@ def run(scenario: str | Path | Mapping, *, stop: float | None = None, step: floa
     return Result(t, list(names), data, units, metrics, record_, Path(out) if out is not None else None)
 
 
+def cluster(jobs: int = 2, scheduler: str | None = None):
+    """A Dask cluster to run several studies on (:func:`compare` with ``cluster=``): a
+    local one of ``jobs`` worker processes, or the one at ``scheduler``; a context
+    manager, started on entry (a local cluster takes seconds) and closed on exit. Its
+    workers keep the FMUs they ran unzipped from one study to the next.
+
+        with orchestrator.cluster(2) as c:
+            a = orchestrator.compare("passivity_compare", cluster=c)
+            b = orchestrator.compare("contact_compare", cluster=c)
+    """
+    from .engine import Engine
+
+    _supported()
+    return Engine(jobs, scheduler)
+
+
 def compare(study: str | Path, *, jobs: int = 1, scheduler: str | None = None, stop: float | None = None,
             step: float | None = None, out: str | Path | None = None, loop: str = "auto",
-            c_twins: bool | None = None):
+            c_twins: bool | None = None, cluster=None):
     """Run a study (a file or a bundled name) as the ``compare`` command does, into
     ``out`` (default ``results/<study>/`` under the working folder), on ``jobs`` local
-    Dask workers (1: one after the other in a watched worker process) or the cluster at
-    ``scheduler``, every model with a C twin on the twin if ``c_twins`` (None: as the
-    study says, :func:`.study.read_study`); returns the comparison as a pandas DataFrame, one row per variant
-    that ran (``variant``, ``label``, its swept values, the comparison columns, and
-    ``folder``, where its results are)."""
+    Dask workers (1: one after the other in a watched worker process), the cluster at
+    ``scheduler``, or a ``cluster`` entered (:func:`cluster`, then ``jobs`` and
+    ``scheduler`` are not given), every model with a C twin on the twin if ``c_twins``
+    (None: as the study says, :func:`.study.read_study`); returns the comparison as a
+    pandas DataFrame, one row per variant that ran (``variant``, ``label``, its swept
+    values, the comparison columns, and ``folder``, where its results are)."""
     import pandas as pd
 
     from .runner import results_folder
     from .study import load_study, run_study, write_tables
 
     _supported()
+    if cluster is not None and (jobs != 1 or scheduler is not None):
+        raise ValueError("compare: give a cluster, or jobs and scheduler, not both")
+    if cluster is not None and cluster.client is None:
+        raise ValueError("compare: the cluster is not started: use it inside `with orchestrator.cluster(...) as c:`")
     study_ = load_study(resolve(Path(study)), c_twins)
     folder = Path(out) if out is not None else results_folder(study_.file)
-    results = run_study(study_, folder, jobs, {"stop": stop, "step": step}, loop=loop, scheduler=scheduler)
+    results = run_study(study_, folder, jobs, {"stop": stop, "step": step}, loop=loop, scheduler=scheduler,
+                        cluster=cluster)
     write_tables(study_, folder, results)
     failed = {name: r.error for name, r in results.items() if r.error}
     df = pd.read_parquet(folder / "comparison.parquet") if (folder / "comparison.parquet").is_file() else pd.DataFrame()

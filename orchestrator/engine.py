@@ -231,3 +231,20 @@ class Engine:
             if report:
                 processing = sum(len(keys) for keys in self.client.processing().values())
                 report(Progress(done, min(processing, len(pending)), failed, len(tasks), self.dashboard))
+
+
+class Shared:
+    """An engine entered by someone else (:func:`orchestrator.api.cluster`), used by one
+    study: entering and closing it leave it running."""
+
+    def __init__(self, engine: Engine) -> None:
+        self.engine = engine
+
+    def __enter__(self) -> Engine:
+        return self.engine
+
+    def __exit__(self, *exc) -> None:
+        pass
+
+    def close(self) -> None:
+        pass

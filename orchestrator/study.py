@@ -361,10 +361,11 @@ def _cached(out: Path, task: Task) -> VariantResult | None:
 
 def run_study(study: Study, out: Path, jobs: int, overrides: Mapping[str, Any] | None = None,
               report: Callable[[engine.Progress], None] | None = None, loop: str = "auto",
-              scheduler: str | None = None) -> dict[str, VariantResult]:
+              scheduler: str | None = None, cluster: engine.Engine | None = None) -> dict[str, VariantResult]:
     """Run every variant whose results from the same content are not in ``out`` yet
     (the others are read back), on Dask (:mod:`.engine`: ``jobs`` local workers, or
-    the cluster at ``scheduler``; ``jobs = 1`` without a scheduler runs them one after
+    the cluster at ``scheduler``, or ``cluster``, an engine entered, left running;
+    ``jobs = 1`` without either runs them one after
     the other in a watched worker process, :mod:`.watched`), stepped by ``loop``; write
     each into ``out/<variant>/`` and its time series into
     ``out/timeseries/variant=<variant>/``; return the results in the study's order.
@@ -372,17 +373,20 @@ def run_study(study: Study, out: Path, jobs: int, overrides: Mapping[str, Any] |
     loop = loops.choose(loop)  # built here, once, not by every worker
     with locked(out):
         study_folder.claim(out, study.file, study.variants)
-        return _run(study, out, jobs, overrides, report, loop, scheduler)
+        return _run(study, out, jobs, overrides, report, loop, scheduler, cluster)
 
 
 def _run(study: Study, out: Path, jobs: int, overrides: Mapping[str, Any] | None,
-         report: Callable[[engine.Progress], None] | None, loop: str, scheduler: str | None) -> dict[str, VariantResult]:
+         report: Callable[[engine.Progress], None] | None, loop: str, scheduler: str | None,
+         cluster: engine.Engine | None) -> dict[str, VariantResult]:
     code = tasks.code_digest()
     results: dict[str, VariantResult] = {}
     todo, files = [], {}
     # the workers come up while the tasks are packed (at most one per variant; closed
     # unused when every variant's results are there already)
-    if jobs > 1 or scheduler:
+    if cluster is not None:
+        eng, worker = engine.Shared(cluster), None
+    elif jobs > 1 or scheduler:
         eng, worker = engine.Engine(min(jobs, len(study.variants)), scheduler).prestart(), None
     else:
         eng, worker = None, watched.Worker().prestart()
@@ -401,7 +405,7 @@ def _run(study: Study, out: Path, jobs: int, overrides: Mapping[str, Any] | None
 
 def _run_tasks(study: Study, out: Path, report: Callable[[engine.Progress], None] | None,
                todo: list[tasks.Task], results: dict[str, VariantResult],
-               runner: engine.Engine | watched.Worker) -> dict[str, VariantResult]:
+               runner: engine.Engine | engine.Shared | watched.Worker) -> dict[str, VariantResult]:
     """Run the tasks ``todo`` on ``runner`` (a Dask engine, or one watched worker) beside
     the ``results`` read back; write each into ``out``."""
     if len(results):

@@ -49,6 +49,29 @@ def test_a_study_comes_back_as_a_dataframe_with_its_swept_values(tmp_path, fmus)
     assert df["folder"].tolist() == [str(tmp_path / "out" / v) for v in ("l0", "l20")] and df.attrs["failed"] == {}
 
 
+def test_two_studies_on_one_cluster_give_what_each_gives_alone(tmp_path, fmus):
+    study = tmp_path / "loss.json"
+    study.write_text(json.dumps({"base": str(SCENARIOS / "jitter.json"), "experiment": {"stop": 0.1},
+                                 "sweep": [{"name": "loss", "set": ["channel_*.loss_rate"], "values": [0.0, 0.2]}]}))
+    alone = orchestrator.compare(study, out=tmp_path / "alone")
+    with pytest.raises(ValueError, match="not started"):
+        orchestrator.compare(study, cluster=orchestrator.cluster(2))
+    with orchestrator.cluster(2) as c:
+        workers = set(c.client.scheduler_info()["workers"])
+        first = orchestrator.compare(study, out=tmp_path / "first", cluster=c)
+        second = orchestrator.compare(study, out=tmp_path / "second", cluster=c, stop=0.05)
+        assert set(c.client.scheduler_info()["workers"]) == workers  # the same workers, still there
+        with pytest.raises(ValueError, match="not both"):
+            orchestrator.compare(study, cluster=c, jobs=2)
+    columns = [k for k in alone if k != "folder"]
+    assert alone[columns].equals(first[columns]) and list(second["variant"]) == list(alone["variant"])
+    for variant in alone["variant"]:
+        csv = (tmp_path / "alone" / variant / "timeseries.csv").read_bytes()
+        assert (tmp_path / "first" / variant / "timeseries.csv").read_bytes() == csv
+        shorter = (tmp_path / "second" / variant / "timeseries.csv").read_bytes()
+        assert len(shorter) < len(csv) and csv.startswith(shorter.split(b"\n")[0])  # its own stop, same columns
+
+
 @pytest.mark.parametrize("loop", ["python", "native"])
 def test_stepping_from_python_gives_the_runs_bytes(fmus, loop):
     ref = orchestrator.run(SCENARIOS / "paper_1ms.json", stop=0.3, loop=loop)
