@@ -53,10 +53,11 @@ def identity(path: Path) -> tuple:
 
 
 def _once(kind: str, path: Path, compute: Callable[[Path], str]) -> str:
-    """``compute(path)``, once per state of the file in this process
-    (:func:`identity`), so a file rewritten (in place or replaced) is digested again. A run asks for its FMUs' digests several times
-    (``resolved.json``, ``run.json``) and a study's worker for the same FMUs in every
-    task: unzipping them each time cost a short run 10-15 % of its wall time."""
+    """``compute(path)``, once per state of the file in this process (:func:`identity`),
+    so a file rewritten (in place or replaced) is digested again. A run asks for its
+    FMUs' digests several times (``resolved.json``, ``run.json``) and a study's worker
+    for the same FMUs in every task: unzipping them each time cost a short run 10-15 %
+    of its wall time."""
     key = (kind, *identity(path))
     if key not in _DIGESTS:
         _DIGESTS[key] = compute(Path(path))

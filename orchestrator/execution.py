@@ -2,7 +2,8 @@
 
 Entering an :class:`Execution` unzips each FMU file once into a private temporary
 folder (in a process that called :func:`keep_unpacked`, once per process: a study's
-worker runs the same FMUs in every variant), claims the Python code it bundles (:func:`orchestrator.isolation.claim`),
+worker runs the same FMUs in every variant), claims the Python code it bundles
+(:func:`orchestrator.isolation.claim`),
 instantiates every instance (``fmi2Instantiate``, ``fmi2SetupExperiment``
 with the experiment's start and stop time), sets its start values, and binds its
 connected inputs and read outputs to preallocated buffers: the outputs to the
@@ -35,8 +36,8 @@ from .variables import is_fmi3
 LOG = logging.getLogger("orchestrator")
 
 #: FMU file (:func:`.archives.identity`) -> the folder it is unzipped in, kept across the
-#: executions of this process once :func:`keep_unpacked` is called (None: not kept), and
-#: the folder they are in.
+#: executions of this process once :func:`keep_unpacked` is called (None: not kept);
+#: those folders are under ``_unpacked_root``.
 _unpacked: dict[tuple, Path] | None = None
 _unpacked_root: Path | None = None
 

@@ -385,11 +385,11 @@ def _run(study: Study, out: Path, jobs: int, overrides: Mapping[str, Any] | None
     # the workers come up while the tasks are packed (at most one per variant; closed
     # unused when every variant's results are there already)
     if cluster is not None:
-        eng, worker = engine.Shared(cluster), None
+        runner = engine.Shared(cluster)
     elif jobs > 1 or scheduler:
-        eng, worker = engine.Engine(min(jobs, len(study.variants)), scheduler).prestart(), None
+        runner = engine.Engine(min(jobs, len(study.variants)), scheduler).prestart()
     else:
-        eng, worker = None, watched.Worker().prestart()
+        runner = watched.Worker().prestart()
     try:
         for variant in study.variants.values():
             task = pack(study, variant, overrides or {}, loop, code, files)
@@ -398,9 +398,9 @@ def _run(study: Study, out: Path, jobs: int, overrides: Mapping[str, Any] | None
                 results[variant.name] = hit
             else:
                 todo.append(task)
-        return _run_tasks(study, out, report, todo, results, eng or worker)
+        return _run_tasks(study, out, report, todo, results, runner)
     finally:
-        (eng or worker).close()
+        runner.close()
 
 
 def _run_tasks(study: Study, out: Path, report: Callable[[engine.Progress], None] | None,
