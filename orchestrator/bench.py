@@ -175,21 +175,47 @@ def loops_to_time(choice: str) -> list[str]:
     return ["python", "native"] if loops.choose("auto") == "native" else ["python"]
 
 
+def _bare_pool(todo: list, n: int) -> tuple[float, list]:
+    """The wall time of running the tasks ``todo`` on a plain pool of ``n`` spawned
+    processes (no Dask, nothing written; each process unzips an FMU once, as a study's
+    worker does), and their results: what this machine gives ``n`` processes."""
+    import dataclasses
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    from .tasks import run_task
+
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn")) as pool:
+        results = list(pool.map(run_task, [dataclasses.replace(t, fmus={}) for t in todo], [t.fmus for t in todo]))
+    return time.perf_counter() - t0, results
+
+
 def bench_study(study, overrides: dict, workers: list[int], rounds: int = 2) -> tuple[Table, list[str]]:
     """A study's overhead and scaling, in ``rounds`` rounds (medians given): each round
     runs the variants one by one in this process (the sum of their wall times), then the
     whole study as ``compare --jobs N`` runs it for each number of ``workers`` (1: one
     watched worker process, more: a local Dask cluster of that many), everything
     included (packing, the worker's or cluster's start, writing the results; fresh
-    results folders: nothing cached). The machine's speed drifts over minutes, so the
-    configurations alternate within each round."""
+    results folders: nothing cached), then, for more than one worker, the same tasks on
+    a bare process pool (:func:`_bare_pool`): the scaling the machine itself allows.
+    The machine's speed drifts over minutes, so the configurations alternate within
+    each round. Under the table: the throughputs, and where the study's own time goes
+    (packing its tasks, starting the cluster, writing the results back), each timed
+    apart once."""
+    from . import engine, loops, study_folder, tasks
     from .runner import run_scenario
     from .scenario import with_overrides
-    from .study import run_study, variant_system
+    from .study import pack, run_study, variant_system
 
     names = list(study.variants)
     single: list[float] = []
     walls: dict[int, list[float]] = {n: [] for n in workers}
+    pools: dict[int, list[float]] = {n: [] for n in workers if n > 1}
+    loop, code = loops.choose("auto"), tasks.code_digest()
+    t0 = time.perf_counter()
+    todo = [pack(study, v, overrides, loop, code, {}) for v in study.variants.values()]
+    packing = time.perf_counter() - t0
     with tempfile.TemporaryDirectory(prefix="teleop_bench_study_") as tmp:
         for k in range(rounds):
             total = 0.0
@@ -201,17 +227,41 @@ def bench_study(study, overrides: dict, workers: list[int], rounds: int = 2) -> 
                 t0 = time.perf_counter()
                 run_study(study, Path(tmp) / f"study{n}_{k}", n, overrides)
                 walls[n].append(time.perf_counter() - t0)
+            for n, times in pools.items():
+                wall, results = _bare_pool(todo, n)
+                times.append(wall)
+        t0 = time.perf_counter()
+        for r in results if pools else []:
+            study_folder.write_back(Path(tmp) / "written", r)
+        writing = time.perf_counter() - t0
+        starts = {}
+        for n in pools:
+            t0 = time.perf_counter()
+            with engine.Engine(n):
+                starts[n] = time.perf_counter() - t0
     base = statistics.median(single)
     med = {n: statistics.median(w) for n, w in walls.items()}
+    bare = {n: statistics.median(w) for n, w in pools.items()}
     table = Table(title=f"{study.file.name}: {len(names)} variants, {rounds} rounds (medians)")
     table.add_column("how")
     table.add_column("wall time (s)", justify="right")
     table.add_column("against the runs one by one", justify="right")
-    table.add_row("each variant's run, one after the other (sum of their wall times)",
-                  f"{base:.2f} ({', '.join(f'{x:.1f}' for x in single)})", "1.00")
+
+    def row(how: str, w: float, ws: list[float]) -> None:
+        table.add_row(how, f"{w:.2f} ({', '.join(f'{x:.1f}' for x in ws)})", f"{w / base:.3f}")
+
+    row("each variant's run, one after the other (sum of their wall times)", base, single)
     for n, w in med.items():
-        how = "one watched worker process" if n == 1 else f"{n} local Dask workers"
-        table.add_row(f"the study with --jobs {n} ({how})",
-                      f"{w:.2f} ({', '.join(f'{x:.1f}' for x in walls[n])})", f"{w / base:.3f}")
+        row(f"the study with --jobs {n} ({'one watched worker process' if n == 1 else f'{n} local Dask workers'})",
+            w, walls[n])
+    for n, w in bare.items():
+        row(f"its tasks on a bare pool of {n} processes (no Dask, nothing written)", w, pools[n])
     notes = [f"{n} workers: {med[workers[0]] / med[n]:.2f} times the throughput of {workers[0]}" for n in workers[1:]]
+    notes += [f"bare pool of {n}: {base / w:.2f} times the throughput of the runs one by one (this machine's "
+              f"scaling); the study with {n} workers gets {w / med[n]:.0%} of it" for n, w in bare.items()]
+    where = [f"packing the {len(todo)} tasks {packing:.2f} s"]
+    where += [f"starting {n} Dask workers {t:.2f} s" for n, t in starts.items()]
+    if pools:
+        where.append(f"writing the results back {writing:.2f} s")
+    notes.append("the study's own work, timed apart: " + ", ".join(where))
     return table, notes

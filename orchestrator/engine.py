@@ -37,6 +37,15 @@ LOG = logging.getLogger("orchestrator")
 DIED = "its worker process died (a signal or a crash inside an FMU), again on every retry"
 
 
+#: What a local cluster changes in Dask's configuration (its workers get it from their
+#: nannies): the statistical profiler walks a worker's stack every 10 ms, which in the
+#: deep Python stacks of pythonfmu FMUs took a fifth of the workers' CPU time
+#: (docs/studies.md); the event loop's tick and the system monitor wake every process
+#: 50 and 2 times a second, for warnings and dashboard plots a study does not need.
+LOCAL_CONFIG = {"distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "1s",
+                "distributed.admin.system-monitor.interval": "2s"}
+
+
 class SchedulerError(RuntimeError):
     """The scheduler address of a study is no Dask scheduler that answers."""
 
@@ -143,7 +152,8 @@ class Engine:
             # the workers' temporary files (unpacked FMUs) in a folder removed at the end, also
             # what a worker that crashed in an FMU left there
             self._tmp = tempfile.mkdtemp(prefix="teleop_dask_")
-            self._config = dask.config.set({"temporary-directory": self._tmp})  # the nannies' scratch space too
+            self._config = dask.config.set({"temporary-directory": self._tmp,  # the nannies' scratch space too
+                                            **LOCAL_CONFIG})
             self._cluster = LocalCluster(n_workers=self.jobs, threads_per_worker=1, processes=True,
                                          dashboard_address=":0", silence_logs=logging.CRITICAL,
                                          env={"TMPDIR": self._tmp})

@@ -83,6 +83,9 @@ class Study:
     references: dict[str, str] = field(default_factory=dict)
     #: The ``convergence`` entry with the setting's value per variant (None: none asked).
     convergence: tuple[dict, dict[str, float]] | None = None
+    #: Each variant's system once made (:func:`variant_system`): validated at load,
+    #: packed and benched without resolving and parsing its FMUs again.
+    systems: dict[str, System] = field(default_factory=dict, compare=False, repr=False)
 
 
 @dataclass
@@ -284,11 +287,15 @@ def _seed_parameters(base: Path, doc: dict) -> list[str]:
 
 
 def variant_system(study: Study, variant: Variant) -> System:
-    """The system of one variant; an error in what the variant changed names the
+    """The system of one variant, made once per study (every use of a loaded study sees
+    the FMUs resolved at its load); an error in what the variant changed names the
     study file and the variant's JSON path."""
+    own = study.variants.get(variant.name) is variant
+    if own and variant.name in study.systems:
+        return study.systems[variant.name]
     base = variant.base or study.base
     try:
-        return from_document(base, variant.document, build.resolve_model)
+        system = from_document(base, variant.document, build.resolve_model)
     except ScenarioError as exc:
         if exc.file != str(base):
             raise
@@ -298,6 +305,9 @@ def variant_system(study: Study, variant: Variant) -> System:
                 raise ScenarioError(study.file, f"$.variants.{variant.name}" + exc.path[1:], exc.message) from None
         raise ScenarioError(study.file, f"$.variants.{variant.name}",
                             f"on the base {base.name}, {exc.path}: {exc.message}") from None
+    if own:
+        study.systems[variant.name] = system
+    return system
 
 
 def pack(study: Study, variant: Variant, overrides: Mapping[str, Any], loop: str, code: str,

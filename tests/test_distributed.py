@@ -247,3 +247,20 @@ def test_a_worker_unzips_each_fmu_once_for_all_its_runs(fmus):
     got = json.loads(proc.stdout.splitlines()[-1])
     assert got["files"] >= 4 and got["per_run"] == [got["files"], got["files"], 0] and got["same"]
     assert not Path(got["root"]).exists()  # removed when the process ended
+
+
+def test_a_local_clusters_workers_run_without_the_statistical_profiler():
+    """The profiler samples a worker's stack every 10 ms, a fifth of the CPU time of
+    pythonfmu runs (docs/studies.md): a local cluster's workers get it switched off,
+    and the study's process gets its own configuration back when the cluster closes."""
+    import dask.config
+    import distributed  # noqa: F401 - its configuration's defaults
+
+    from orchestrator import engine
+
+    before = dask.config.get("distributed.worker.profile.enabled")
+    with engine.Engine(1) as eng:
+        got = eng.client.run(lambda: {k: dask.config.get(k) for k in engine.LOCAL_CONFIG})
+    assert list(got.values()) == [engine.LOCAL_CONFIG]
+    assert engine.LOCAL_CONFIG["distributed.worker.profile.enabled"] is False
+    assert dask.config.get("distributed.worker.profile.enabled") == before

@@ -9,8 +9,8 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from conftest import SCENARIOS
+
 from orchestrator import build, cache, names, tasks
 from orchestrator.loops import native
 from orchestrator.scenario import ScenarioError, read_json
@@ -166,6 +166,29 @@ def test_a_study_starts_no_more_workers_than_it_has_variants(tmp_path, monkeypat
     assert started == [2] and all(r.error is None for r in results.values())
 
 
+def test_a_loaded_study_is_packed_without_reading_its_fmus_again(monkeypatch, fmus):
+    """load_study validates every variant; packing the study's tasks then reuses those
+    systems (resolving, hashing and parsing FMUs per variant was a tenth of a short
+    study's time), while a variant that is not the study's own is made afresh."""
+    from dataclasses import replace
+
+    from orchestrator import loops
+    from orchestrator import study as study_module
+
+    study = load_study(SCENARIOS / "network_sweep.json")
+    made = []
+    real = study_module.from_document
+    monkeypatch.setattr(study_module, "from_document", lambda *a: made.append(a[0]) or real(*a))
+    code, loop, files = tasks.code_digest(), loops.choose("python"), {}
+    packed = [study_module.pack(study, v, {}, loop, code, files) for v in study.variants.values()]
+    assert made == [] and len(packed) == len(study.variants) == 24
+    first = next(iter(study.variants.values()))
+    assert study_module.variant_system(study, first) is study.systems[first.name]
+    other = replace(first, document={**first.document, "experiment": {**first.document["experiment"], "stop": 0.5}})
+    assert study_module.variant_system(study, other).experiment.stop != study.systems[first.name].experiment.stop
+    assert len(made) == 1
+
+
 @pytest.fixture
 def servers():
     """Two TCP servers on 127.0.0.1: one that accepts and never answers, one that
@@ -217,8 +240,9 @@ def test_a_scheduler_address_that_is_no_answering_scheduler_is_one_line_within_t
 
 
 def test_sizes_a_command_takes_are_bounded_before_anything_is_made(tmp_path):
-    from orchestrator.cli import MOST_JOBS
     from teleopmodels.network import MOST_PACKETS
+
+    from orchestrator.cli import MOST_JOBS
 
     trace = subprocess.run([sys.executable, "-m", "orchestrator", "make-trace", str(tmp_path / "t.csv"),
                             "--duration", "1e9", "--period", "1e-9"], capture_output=True, text=True, timeout=60)
