@@ -256,12 +256,23 @@ def bench_study(study, overrides: dict, workers: list[int], rounds: int = 2) -> 
             w, walls[n])
     for n, w in bare.items():
         row(f"its tasks on a bare pool of {n} processes (no Dask, nothing written)", w, pools[n])
-    notes = [f"{n} workers: {med[workers[0]] / med[n]:.2f} times the throughput of {workers[0]}" for n in workers[1:]]
-    notes += [f"bare pool of {n}: {base / w:.2f} times the throughput of the runs one by one (this machine's "
-              f"scaling); the study with {n} workers gets {w / med[n]:.0%} of it" for n, w in bare.items()]
+
+    def ratios(over: list[float], under: list[float]) -> str:
+        """The median of the rounds' ratios (each from configurations run side by
+        side), and each round's."""
+        each = [a / b for a, b in zip(over, under)]
+        return f"{statistics.median(each):.2f} (rounds: {', '.join(f'{x:.2f}' for x in each)})"
+
+    notes = [f"{n} workers: {ratios(walls[workers[0]], walls[n])} times the throughput of {workers[0]}"
+             for n in workers[1:]]
+    notes += [f"bare pool of {n}: {ratios(single, pools[n])} times the throughput of the runs one by one (this "
+              f"machine's scaling); the study with {n} workers gets {ratios(pools[n], walls[n])} of the pool's throughput"
+              for n in bare]
     where = [f"packing the {len(todo)} tasks {packing:.2f} s"]
     where += [f"starting {n} Dask workers {t:.2f} s" for n, t in starts.items()]
     if pools:
         where.append(f"writing the results back {writing:.2f} s")
     notes.append("the study's own work, timed apart: " + ", ".join(where))
+    notes.append("the machine's speed drifts from round to round: the ratios within a round, run side by side, "
+                 "say more than the medians of the table")
     return table, notes
