@@ -193,7 +193,9 @@ def _bare_pool(todo: list, n: int) -> tuple[float, list]:
 
 def bench_study(study, overrides: dict, workers: list[int], rounds: int = 2) -> tuple[Table, list[str]]:
     """A study's overhead and scaling, in ``rounds`` rounds (medians given): each round
-    runs the variants one by one in this process (the sum of their wall times), then the
+    runs the variants one by one in this process (the sum of the wall times of their
+    ``run_scenario`` calls, which write their results as a study does; and of their
+    runs alone, instantiation to termination), then the
     whole study as ``compare --jobs N`` runs it for each number of ``workers`` (1: one
     watched worker process, more: a local Dask cluster of that many), everything
     included (packing, the worker's or cluster's start, writing the results; fresh
@@ -209,7 +211,8 @@ def bench_study(study, overrides: dict, workers: list[int], rounds: int = 2) -> 
     from .study import pack, run_study, variant_system
 
     names = list(study.variants)
-    single: list[float] = []
+    single: list[float] = []  # each variant's run_scenario call: its run and writing its results
+    alone: list[float] = []  # their runs alone (instantiation to termination)
     walls: dict[int, list[float]] = {n: [] for n in workers}
     pools: dict[int, list[float]] = {n: [] for n in workers if n > 1}
     loop, code = loops.choose("auto"), tasks.code_digest()
@@ -218,11 +221,14 @@ def bench_study(study, overrides: dict, workers: list[int], rounds: int = 2) -> 
     packing = time.perf_counter() - t0
     with tempfile.TemporaryDirectory(prefix="teleop_bench_study_") as tmp:
         for k in range(rounds):
-            total = 0.0
+            total = inner = 0.0
             for name in names:
                 system = with_overrides(variant_system(study, study.variants[name]), **overrides)
-                total += run_scenario(system, Path(tmp) / f"single{k}" / name, figures_on=False, quiet=True)[1].wall_time
+                t0 = time.perf_counter()
+                inner += run_scenario(system, Path(tmp) / f"single{k}" / name, figures_on=False, quiet=True)[1].wall_time
+                total += time.perf_counter() - t0
             single.append(total)
+            alone.append(inner)
             for n in workers:
                 t0 = time.perf_counter()
                 run_study(study, Path(tmp) / f"study{n}_{k}", n, overrides)
@@ -250,7 +256,8 @@ def bench_study(study, overrides: dict, workers: list[int], rounds: int = 2) -> 
     def row(how: str, w: float, ws: list[float]) -> None:
         table.add_row(how, f"{w:.2f} ({', '.join(f'{x:.1f}' for x in ws)})", f"{w / base:.3f}")
 
-    row("each variant's run, one after the other (sum of their wall times)", base, single)
+    row("each variant's run, one after the other in this process, its results written", base, single)
+    row("  of which the runs alone (instantiation to termination)", statistics.median(alone), alone)
     for n, w in med.items():
         row(f"the study with --jobs {n} ({'one watched worker process' if n == 1 else f'{n} local Dask workers'})",
             w, walls[n])
