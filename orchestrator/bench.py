@@ -219,6 +219,7 @@ def bench_study(study, overrides: dict, workers: list[int], rounds: int = 2) -> 
     t0 = time.perf_counter()
     todo = [pack(study, v, overrides, loop, code, {}) for v in study.variants.values()]
     packing = time.perf_counter() - t0
+    results: list = []  # the bare pool's last, written back once to time the writing
     with tempfile.TemporaryDirectory(prefix="teleop_bench_study_") as tmp:
         for k in range(rounds):
             total = inner = 0.0
@@ -237,7 +238,7 @@ def bench_study(study, overrides: dict, workers: list[int], rounds: int = 2) -> 
                 wall, results = _bare_pool(todo, n)
                 times.append(wall)
         t0 = time.perf_counter()
-        for r in results if pools else []:
+        for r in results:
             study_folder.write_back(Path(tmp) / "written", r)
         writing = time.perf_counter() - t0
         starts = {}

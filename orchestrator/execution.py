@@ -3,9 +3,9 @@
 Entering an :class:`Execution` unzips each FMU file once into a private temporary
 folder (in a process that called :func:`keep_unpacked`, once per process: a study's
 worker runs the same FMUs in every variant), claims the Python code it bundles
-(:func:`orchestrator.isolation.claim`),
-instantiates every instance (``fmi2Instantiate``, ``fmi2SetupExperiment``
-with the experiment's start and stop time), sets its start values, and binds its
+(:func:`orchestrator.isolation.claim`), instantiates every instance
+(``fmi2Instantiate``, ``fmi2SetupExperiment`` with the experiment's start and stop
+time), sets its start values, and binds its
 connected inputs and read outputs to preallocated buffers: the outputs to the
 instance's slice of the value vector. Leaving it frees every instance that did not
 fail (see :class:`~orchestrator.slave.Slave`) and removes the folder, also after an
