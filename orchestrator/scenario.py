@@ -23,7 +23,6 @@ from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
 import jsonschema
-from fmpy import read_model_description
 from fmpy.model_description import ModelDescription, ScalarVariable
 
 from teleopmodels.timebase import NotWholeTicks, nearest_tick, to_seconds, to_ticks
@@ -500,7 +499,7 @@ def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | N
         try:
             with zipfile.ZipFile(fmu) as z:
                 archives.check(z)
-            md = read_model_description(str(fmu), validate=False)
+            md = model_description.read(fmu)
         except archives.ArchiveTooLarge as exc:
             raise ScenarioError(file, f"{where}.fmu", f"{fmu.name}: this archive {exc}") from None
         except Exception as exc:  # noqa: BLE001 - not a zip, no or a broken modelDescription.xml

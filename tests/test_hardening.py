@@ -477,3 +477,34 @@ def test_an_fmus_digest_is_computed_once_and_again_when_the_file_changes(tmp_pat
     assert archives.content_digest(fmu) != first
     write("first", 10**18 + 2)
     assert archives.content_digest(fmu) == first
+
+
+def test_a_model_description_is_parsed_once_and_again_when_the_file_is_replaced(tmp_path, fmus, monkeypatch):
+    import os
+    import zipfile
+
+    import fmpy
+
+    from orchestrator import model_description
+    from orchestrator.files import write_atomically
+
+    parsed = []
+    parse = fmpy.read_model_description
+    monkeypatch.setattr(fmpy, "read_model_description", lambda *a, **k: parsed.append(a[0]) or parse(*a, **k))
+    fmu = tmp_path / "arm.fmu"
+    data = fmus["TwoLinkArm"].read_bytes()
+    fmu.write_bytes(data)
+    os.utime(fmu, ns=(10**18, 10**18))
+    first = model_description.read(fmu)
+    assert model_description.read(fmu) is first and len(parsed) == 1  # the same file: not parsed again
+    write_atomically(fmu, data)  # replaced by the same bytes: a new inode, the same size and time
+    os.utime(fmu, ns=(10**18, 10**18))
+    assert model_description.read(fmu).modelName == first.modelName and len(parsed) == 2
+    with zipfile.ZipFile(fmu) as z:
+        entries = {name: z.read(name) for name in z.namelist()}
+    entries["modelDescription.xml"] = entries["modelDescription.xml"].replace(
+        f'modelName="{first.modelName}"'.encode(), f'modelName="{first.modelName[::-1]}"'.encode(), 1)
+    with zipfile.ZipFile(fmu, "w") as z:  # changed in place
+        for name, member in entries.items():
+            z.writestr(name, member)
+    assert model_description.read(fmu).modelName == first.modelName[::-1] and len(parsed) == 3
