@@ -426,30 +426,32 @@ def _run_tasks(study: Study, out: Path, report: Callable[[engine.Progress], None
 
     def keep(r: tasks.TaskResult) -> None:
         nonlocal done, failed
-        study_folder.write_back(out, r)
+        writer.put(r)
         results[r.name] = VariantResult(r.name, r.metrics, r.series, r.error)
         done, failed = done + 1, failed + (r.error is not None)
 
-    if todo and isinstance(runner, watched.Worker):
-        with runner as worker:  # a crash, hang or exit in an FMU is one failed variant
-            for task in todo:
-                if report:
-                    report(engine.Progress(done, 1, failed, total))
-                keep(r := worker.run(task))
-                if worker.interrupts:  # SIGINT or SIGTERM: the study stops with this variant
-                    raise RunInterrupted(f"the study was interrupted in variant {r.name}: {done - 1} of {total} "
-                                         "variants done before it are kept (and not run again); run it again to "
-                                         "finish", worker.interrupts[0])
-    elif todo:
-        # a signal stops the study within half a second: what finished is kept, the rest cancelled
-        with supervisor.forwarding(lambda: None) as interrupts, runner as eng:
-            for r in eng.run(todo, report and (lambda p: report(engine.Progress(done, p.running, failed, total,
-                                                                                p.dashboard))),
-                             stop=lambda: bool(interrupts)):
-                keep(r)
-        if interrupts:
-            raise RunInterrupted(f"the study was interrupted: the {done} of {total} variants done are kept (and "
-                                 "not run again); run it again to finish", interrupts[0])
+    # each result is written back while the next runs; all are on disk when this returns or raises
+    with study_folder.Writer(out) as writer:
+        if todo and isinstance(runner, watched.Worker):
+            with runner as worker:  # a crash, hang or exit in an FMU is one failed variant
+                for task in todo:
+                    if report:
+                        report(engine.Progress(done, 1, failed, total))
+                    keep(r := worker.run(task))
+                    if worker.interrupts:  # SIGINT or SIGTERM: the study stops with this variant
+                        raise RunInterrupted(f"the study was interrupted in variant {r.name}: {done - 1} of {total} "
+                                             "variants done before it are kept (and not run again); run it again to "
+                                             "finish", worker.interrupts[0])
+        elif todo:
+            # a signal stops the study within half a second: what finished is kept, the rest cancelled
+            with supervisor.forwarding(lambda: None) as interrupts, runner as eng:
+                for r in eng.run(todo, report and (lambda p: report(engine.Progress(done, p.running, failed, total,
+                                                                                    p.dashboard))),
+                                 stop=lambda: bool(interrupts)):
+                    keep(r)
+            if interrupts:
+                raise RunInterrupted(f"the study was interrupted: the {done} of {total} variants done are kept (and "
+                                     "not run again); run it again to finish", interrupts[0])
     if report:
         report(engine.Progress(done, 0, failed, total))
     return {name: results[name] for name in study.variants}

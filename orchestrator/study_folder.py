@@ -32,6 +32,7 @@ import hashlib
 import json
 import logging
 import shutil
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Iterable
 
@@ -120,6 +121,41 @@ def write_back(out: Path, result: TaskResult) -> None:
         write_atomically(target, data)
         sums.append(f"{hashlib.sha256(data).hexdigest()}  {target.relative_to(out).as_posix()}\n")
     write_atomically(folder / DIGESTS, "".join(sums))
+
+
+class Writer:
+    """Writes task results back into ``out`` (:func:`write_back`) on a thread of its
+    own, in the order given, while the study waits for the next result: the worker
+    runs on meanwhile. A context manager: leaving it waits until every result given is
+    on disk (also when the study stops with an error or a signal), then raises the
+    first write that failed (unless the study is stopping with an error of its own);
+    :meth:`put` raises it as soon as it is known."""
+
+    def __init__(self, out: Path) -> None:
+        self.out = out
+        self._pool = ThreadPoolExecutor(1, thread_name_prefix="teleop-write-back")
+        self._writes: list[Future] = []
+
+    def put(self, result: TaskResult) -> None:
+        """Write ``result`` back after those given before it."""
+        self._check(done_only=True)
+        self._writes.append(self._pool.submit(write_back, self.out, result))
+
+    def _check(self, done_only: bool) -> None:
+        for write in [w for w in self._writes if w.done() or not done_only]:
+            write.result()  # a write that failed raises here
+            self._writes.remove(write)
+
+    def __enter__(self) -> "Writer":
+        return self
+
+    def __exit__(self, kind, *exc) -> None:
+        self._pool.shutdown(wait=True)
+        if kind is None:
+            self._check(done_only=False)
+        for write in self._writes:  # the study stops with its own error: this one is said
+            if write.exception() is not None:
+                LOG.error("writing a result back failed: %s", write.exception())
 
 
 def intact(out: Path, name: str, needed: Iterable[str]) -> bool:

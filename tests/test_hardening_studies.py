@@ -189,6 +189,36 @@ def test_a_loaded_study_is_packed_without_reading_its_fmus_again(monkeypatch, fm
     assert len(made) == 1
 
 
+def test_results_are_written_back_in_order_and_a_failed_write_is_raised(tmp_path, caplog):
+    """The study's writer thread: every result given is on disk, in the order given,
+    when it is left; a write that failed raises there, unless the study is already
+    stopping with an error of its own, which stays the error raised (the failed write
+    logged)."""
+    import hashlib
+
+    from orchestrator.study_folder import DIGESTS, Writer
+
+    out = tmp_path / "out"
+    with Writer(out) as writer:
+        for k in range(20):  # the same variant again and again: the last given is what stays
+            writer.put(tasks.TaskResult("v", {"metrics.json": f"{k}".encode(), f"only{k}.txt": b"x"}))
+        writer.put(tasks.TaskResult("w", {"metrics.json": b"{}"}))
+    assert sorted(p.name for p in (out / "v").iterdir()) == sorted([DIGESTS, "metrics.json", "only19.txt"])
+    assert (out / "v" / "metrics.json").read_bytes() == b"19"
+    assert f"{hashlib.sha256(b'19').hexdigest()}  v/metrics.json" in (out / "v" / DIGESTS).read_text()
+    assert (out / "w" / "metrics.json").read_bytes() == b"{}"
+    blocked = tmp_path / "a file"
+    blocked.write_text("")
+    with pytest.raises(OSError):
+        with Writer(blocked) as writer:
+            writer.put(tasks.TaskResult("v", {"metrics.json": b"{}"}))
+    with pytest.raises(KeyboardInterrupt):
+        with Writer(blocked) as writer:
+            writer.put(tasks.TaskResult("v", {"metrics.json": b"{}"}))
+            raise KeyboardInterrupt
+    assert "writing a result back failed" in caplog.text
+
+
 @pytest.fixture
 def servers():
     """Two TCP servers on 127.0.0.1: one that accepts and never answers, one that
