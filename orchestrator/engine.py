@@ -15,9 +15,15 @@ Dask's connect timeout (``distributed.comm.timeouts.connect``, 30 s by default; 
 malformed, refuses, never answers or answers as no Dask scheduler is one line of error
 (:class:`SchedulerError`), not a hang or a traceback.
 
+Many short variants go in batches (:func:`batch_size`): a Dask task of several
+variants run one after the other, their results sent back in one message, so that the
+scheduler's and the transfer's cost per task is paid once per batch; each worker
+still gets :data:`BATCHES` batches or more, so the last ones end close together.
+
 A worker lost in the middle of a task (killed, out of memory) has its tasks run again
 elsewhere by the scheduler; a task that brings down ``distributed.scheduler.allowed-
-failures`` + 1 workers (3 by default) comes back as :data:`DIED`.
+failures`` + 1 workers (3 by default) comes back as :data:`DIED`, a batch of several
+variants as each of them run again alone (so that the one at fault is the one said).
 """
 from __future__ import annotations
 
@@ -28,7 +34,7 @@ import tempfile
 import threading
 import time
 from dataclasses import dataclass
-from typing import Callable, Iterable, Iterator
+from typing import Callable, Iterable, Iterator, Mapping
 
 from .tasks import Task, TaskResult, run_task
 
@@ -44,6 +50,28 @@ DIED = "its worker process died (a signal or a crash inside an FMU), again on ev
 #: 50 and 2 times a second, for warnings and dashboard plots a study does not need.
 LOCAL_CONFIG = {"distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "1s",
                 "distributed.admin.system-monitor.interval": "2s"}
+
+
+#: The batches each worker gets at least, before variants are batched: the Dask
+#: configuration's ``teleop-cosim.batches-per-worker`` (environment:
+#: ``DASK_TELEOP_COSIM__BATCHES_PER_WORKER``) when set.
+BATCHES = 16
+
+
+def batch_size(tasks: int, workers: int) -> int:
+    """How many variants go in one Dask task: one, until there are more than
+    :data:`BATCHES` per worker; then as many as leave that many batches per worker (the
+    batches the workers take last then hold a sixteenth of a worker's share or less)."""
+    import dask.config
+
+    per_worker = int(dask.config.get("teleop-cosim.batches-per-worker", BATCHES))
+    return max(1, tasks // (max(1, per_worker) * max(1, workers)))
+
+
+def run_batch(batch: list[Task], fmus: Mapping[str, bytes]) -> list[TaskResult]:
+    """Run the tasks of ``batch`` one after the other (a Dask task's body), with the
+    bytes of every FMU they name in ``fmus``."""
+    return [run_task(task, fmus) for task in batch]
 
 
 class SchedulerError(RuntimeError):
@@ -207,16 +235,24 @@ class Engine:
 
         tasks = list(tasks)
         blobs: dict[str, object] = {}
-        futures = {}
-        for task in tasks:  # each FMU's bytes go to the cluster once, beside the tasks
-            for name, data in task.fmus.items():
-                if name not in blobs:  # a task, not scattered data: the scheduler can make it again on a lost worker
-                    blobs[name] = self.client.submit(bytes, data, key=f"fmu-{name}", pure=False)
-            fmus = {name: blobs[name] for name in task.fmus}
-            light = dataclasses.replace(task, fmus={})
-            futures[self.client.submit(run_task, light, fmus, key=f"variant-{task.name}-{time.time_ns()}",
-                                       pure=False)] = task.name
-        pending, done, failed = set(futures), 0, 0
+        batches: dict[object, list[Task]] = {}
+
+        def submit(batch: list[Task]) -> object:
+            for task in batch:  # each FMU's bytes go to the cluster once, beside the tasks
+                for name, data in task.fmus.items():
+                    if name not in blobs:  # a task, not scattered data: the scheduler can make it again on a lost worker
+                        blobs[name] = self.client.submit(bytes, data, key=f"fmu-{name}", pure=False)
+            fmus = {name: blobs[name] for task in batch for name in task.fmus}
+            light = [dataclasses.replace(task, fmus={}) for task in batch]
+            future = self.client.submit(run_batch, light, fmus, key=f"variant-{batch[0].name}-{time.time_ns()}",
+                                        pure=False)
+            batches[future] = batch
+            return future
+
+        size = batch_size(len(tasks), sum(self.client.nthreads().values()) if self.scheduler else self.jobs)
+        for k in range(0, len(tasks), size):
+            submit(tasks[k:k + size])
+        pending, done, failed = set(batches), 0, 0
         while pending:
             if stop and stop():
                 self.client.cancel(list(pending))
@@ -229,18 +265,24 @@ class Engine:
                 finished = {f for f in pending if f.status in ("cancelled", "error", "finished")}
             pending -= finished
             for future in finished:
+                batch = batches.pop(future)
                 try:
-                    result = future.result()
+                    results = future.result()
                 except Exception as exc:  # noqa: BLE001 - KilledWorker, or a task that could not run
-                    LOG.debug("%s: %r", futures[future], exc)
-                    result = TaskResult(futures[future], error=DIED if type(exc).__name__ == "KilledWorker"
-                                        else f"{type(exc).__name__}: {exc}")
-                done += 1
-                failed += result.error is not None
-                yield result
+                    LOG.debug("%s: %r", [task.name for task in batch], exc)
+                    if len(batch) > 1:  # each variant again alone: the one at fault is the one reported
+                        pending |= {submit([task]) for task in batch}
+                        continue
+                    results = [TaskResult(batch[0].name, error=DIED if type(exc).__name__ == "KilledWorker"
+                                          else f"{type(exc).__name__}: {exc}")]
+                for result in results:
+                    done += 1
+                    failed += result.error is not None
+                    yield result
             if report:
-                processing = sum(len(keys) for keys in self.client.processing().values())
-                report(Progress(done, min(processing, len(pending)), failed, len(tasks), self.dashboard))
+                processing = {key for keys in self.client.processing().values() for key in keys}
+                running = sum(len(batch) for future, batch in batches.items() if future.key in processing)
+                report(Progress(done, running, failed, len(tasks), self.dashboard))
 
 
 class Shared:

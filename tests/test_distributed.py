@@ -108,6 +108,20 @@ def test_a_study_on_a_dask_cluster_gives_the_embedded_results(tmp_path, fmus):
     assert list(cmp["channel_*.loss_rate"]) == [0.0, 0.0, 0.2, 0.2] and "rms_tau" in cmp
 
 
+def test_a_study_in_batches_gives_the_results_of_one_variant_a_task(tmp_path, fmus):
+    study = _study(tmp_path, losses=(0.0, 0.1, 0.2), n_seeds=2, stop=0.2)  # 6 variants
+    alone = _compare(study, tmp_path / "alone", "--jobs", "2")
+    assert alone.returncode == 0, alone.stderr
+    batched = subprocess.run([sys.executable, "-m", "orchestrator", "compare", str(study), "--out",
+                              str(tmp_path / "batched"), "--jobs", "2"], cwd=PROJECT, capture_output=True, text=True,
+                             timeout=600, env={**os.environ, "DASK_TELEOP_COSIM__BATCHES_PER_WORKER": "1"})  # 3 a batch
+    assert batched.returncode == 0, batched.stderr
+    a, b = _results(tmp_path / "alone"), _results(tmp_path / "batched")
+    assert a == b and len([name for name in a if name.endswith("/metrics.json")]) == 6
+    ta, tb = _tables(tmp_path / "alone"), _tables(tmp_path / "batched")
+    assert list(ta) == list(tb) and all(ta[k].equals(tb[k]) for k in ta)
+
+
 def test_a_worker_killed_in_the_middle_of_a_study_does_not_stop_it(tmp_path, fmus):
     study = _study(tmp_path, losses=(0.0, 0.05, 0.2), n_seeds=2, stop=1.5)
     out = tmp_path / "out"

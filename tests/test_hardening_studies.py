@@ -219,6 +219,22 @@ def test_results_are_written_back_in_order_and_a_failed_write_is_raised(tmp_path
     assert "writing a result back failed" in caplog.text
 
 
+def test_short_variants_go_in_batches_that_leave_every_worker_sixteen_or_more():
+    import dask.config
+
+    from orchestrator.engine import BATCHES, batch_size
+
+    assert BATCHES == 16
+    # up to 16 per worker, one variant a batch; beyond, batches of whole variants, 16 or more per worker
+    assert [batch_size(n, 2) for n in (1, 24, 32, 63, 64, 258, 1000)] == [1, 1, 1, 1, 2, 8, 31]
+    for n, workers in ((258, 2), (1000, 3), (97, 1), (5000, 7), (10**6, 4)):
+        batches = -(-n // batch_size(n, workers))
+        assert 16 * workers <= batches <= 32 * workers + 1, (n, workers, batches)
+    assert batch_size(10, 0) == 1  # a cluster that has no workers yet
+    with dask.config.set({"teleop-cosim.batches-per-worker": 1}):
+        assert batch_size(4, 2) == 2 and batch_size(258, 2) == 129
+
+
 @pytest.fixture
 def servers():
     """Two TCP servers on 127.0.0.1: one that accepts and never answers, one that
