@@ -483,10 +483,13 @@ def _bind_shared(file: Path, doc: dict, instances: dict[str, Instance]) -> None:
                                     f"$.shared.{name}) it is bound to: set the shared parameter, or unbind it")
 
 
-def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | None]) -> System:
+def from_document(file: Path, doc: dict, resolve_model: Callable[[str], Path | None], *,
+                  schema_checked: bool = False) -> System:
     """Validate a scenario document that came from ``file`` (FMU paths are relative to
-    its folder; errors name it) against the schema and the FMUs."""
-    check_schema(file, doc, "scenario.schema.json")
+    its folder; errors name it) against the schema (unless ``schema_checked``: a
+    study's task, whose document the study validated) and the FMUs."""
+    if not schema_checked:
+        check_schema(file, doc, "scenario.schema.json")
 
     instances: dict[str, Instance] = {}
     for name, spec in doc["instances"].items():

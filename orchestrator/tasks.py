@@ -35,7 +35,9 @@ from .scenario import from_document, with_overrides
 @dataclass
 class Task:
     name: str
-    #: The scenario document; every instance's ``fmu`` is a key of ``fmus``.
+    #: The scenario document, validated against the schema by the study that made the
+    #: task (:func:`.study.pack`; the worker checks it against the FMUs only); every
+    #: instance's ``fmu`` is a key of ``fmus``.
     document: dict
     #: FMU file name -> its bytes (empty when they travel beside the task, see :func:`run_task`).
     fmus: dict[str, Any]
@@ -147,7 +149,9 @@ def run_task(task: Task, fmus: Mapping[str, bytes] | None = None) -> TaskResult:
         write_atomically(file, json.dumps(task.document, indent=1) + "\n")
         for name, data in task.attachments.items():
             write_atomically(work / name, data)
-        system = with_overrides(from_document(file, doc, lambda name: None), **task.overrides)
+        # the study validated the document against the schema when it made the variant (2 ms
+        # a task, beside runs of 0.1 s); the FMUs, the worker's own files, are checked here
+        system = with_overrides(from_document(file, doc, lambda name: None, schema_checked=True), **task.overrides)
         recorder, table = table_recorder(system, list(task.series.values()))
         metrics, _ = run_scenario(system, work / "out", figures_on=False, quiet=True, observers=[recorder],
                                   origin=task.origin, loop=task.loop, command=task.command or None)
