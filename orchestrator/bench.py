@@ -271,8 +271,10 @@ def bench_study(study, overrides: dict, workers: list[int], rounds: int = 2) -> 
         each = [a / b for a, b in zip(over, under)]
         return f"{statistics.median(each):.2f} (rounds: {', '.join(f'{x:.2f}' for x in each)})"
 
-    notes = [f"{n} workers: {ratios(walls[workers[0]], walls[n])} times the throughput of {workers[0]}"
-             for n in workers[1:]]
+    notes = [f"the study with --jobs {workers[0]}: {ratios(walls[workers[0]], single)} times the wall time of the "
+             "runs one by one"]
+    notes += [f"{n} workers: {ratios(walls[workers[0]], walls[n])} times the throughput of {workers[0]}"
+              for n in workers[1:]]
     notes += [f"bare pool of {n}: {ratios(single, pools[n])} times the throughput of the runs one by one (this "
               f"machine's scaling); the study with {n} workers gets {ratios(pools[n], walls[n])} of the pool's throughput"
               for n in bare]

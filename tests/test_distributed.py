@@ -209,6 +209,7 @@ def test_bench_measures_a_studys_overhead_and_scaling(tmp_path, fmus):
     assert "one after the other" in proc.stdout and "the study with --jobs 2 (2 local Dask workers)" in proc.stdout
     assert "the study with --jobs 1 (one watched worker process)" in proc.stdout
     assert "2 workers:" in proc.stdout and "times the throughput of 1" in proc.stdout
+    assert "the study with --jobs 1: " in proc.stdout and "times the wall time of the runs one by one" in proc.stdout
 
 
 def test_sigterm_during_a_study_on_dask_stops_it_keeping_what_finished(tmp_path, fmus):
