@@ -50,6 +50,7 @@ MODELS = {
     "NtsmControllerC": "c/ntsm_controller.c",
     "WaveControllerC": "c/wave_controller.c",
     "HandOperatorC": "c/hand_operator.c",
+    "PdPlusDampingControllerC": "c/pd_plus_damping_controller.c",
 }
 
 
@@ -80,7 +81,7 @@ class BuildError(RuntimeError):
 #: Each pythonfmu model that has a C twin (the same interface, the same results to the bit).
 C_TWINS = {"TwoLinkArm": "TwoLinkArmC", "NtsmController": "NtsmControllerC", "Operator": "OperatorC",
            "Environment": "EnvironmentC", "DelayChannel": "DelayChannelC", "WaveController": "WaveControllerC",
-           "HandOperator": "HandOperatorC"}
+           "HandOperator": "HandOperatorC", "PdPlusDampingController": "PdPlusDampingControllerC"}
 
 
 def is_c_model(model: str) -> bool:

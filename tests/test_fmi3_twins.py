@@ -17,7 +17,7 @@ from orchestrator.face3 import package_c_fmi3
 PROJECT = Path(__file__).resolve().parents[1]
 SOURCES = {"TwoLinkArmC": "two_link_arm", "NtsmControllerC": "ntsm_controller", "DelayChannelC": "delay_channel",
            "OperatorC": "operator", "EnvironmentC": "environment", "WaveControllerC": "wave_controller",
-           "HandOperatorC": "hand_operator"}
+           "HandOperatorC": "hand_operator", "PdPlusDampingControllerC": "pd_plus_damping_controller"}
 STOP = "1.0"
 
 

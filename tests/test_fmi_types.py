@@ -31,7 +31,7 @@ TYPED = {"TwoLinkArm": ["Enumeration", "Integer"], "DelayChannel": ["Enumeration
          "Environment": ["Boolean"], "Recorder": [], "ThreeLinkArm": ["Integer"], "ThreeJointPdController": [],
          "TwoLinkArmC": ["Enumeration", "Integer"], "OperatorC": [], "EnvironmentC": ["Boolean"],
          "DelayChannelC": ["Enumeration", "Integer"], "NtsmControllerC": ["Enumeration", "Integer"],
-         "WaveControllerC": ["Enumeration"], "HandOperatorC": ["Boolean", "Integer"]}
+         "WaveControllerC": ["Enumeration"], "HandOperatorC": ["Boolean", "Integer"], "PdPlusDampingControllerC": []}
 
 
 def _wrong_calls():

@@ -55,7 +55,8 @@ for _model, _twin in build.C_TWINS.items():  # each C twin swaps in for its pyth
     CONTRACT[_twin] = CONTRACT[_model]
 #: The constant outputs of the laws without adaptive estimates (always 0).
 NO_SUCH_STATE = {m: {"W_norm", "omega_hat"}
-                 for m in ("PdDampingController", "PdPlusDampingController", "WaveController", "WaveControllerC")}
+                 for m in ("PdDampingController", "PdPlusDampingController", "PdPlusDampingControllerC",
+                           "WaveController", "WaveControllerC")}
 
 #: Every option of each FMU, an Enumeration: parameter -> (its type, its items in value
 #: order 0, 1, ...), as docs/fmus.md lists them and scenarios write them.

@@ -1,7 +1,9 @@
-"""WaveControllerC and HandOperatorC are the pythonfmu WaveController and HandOperator to
-the bit: each side and treatment of the wave controller, sampled or not; the hand with
-moves, a step move, substeps and a dragged reference; the same parameter checks; and
-every variant of the wave and contact scenarios and studies, on both loops."""
+"""WaveControllerC, HandOperatorC and PdPlusDampingControllerC are the pythonfmu
+WaveController, HandOperator and PdPlusDampingController to the bit: each side and
+treatment of the wave controller, sampled or not; the hand with moves, a step move,
+substeps and a dragged reference; PD2 with its own gains and sampled; the same
+parameter checks; and every variant of the wave and contact scenarios and studies, on
+both loops (PD2 in every study: tests/test_c_twins_studies.py)."""
 from __future__ import annotations
 
 import copy
@@ -92,6 +94,17 @@ def test_the_hand_twin_dragged_gives_the_python_bits(fmus):
     assert np.ptp(out["x_ref[1]"][1000:]) > 0.0
 
 
+PD2 = {"defaults": {}, "gains": {"K[1]": 25.0, "D[2]": 0.0, "B[1]": 3.5, "z_nom[4]": 2.1, "g": 9.81},
+       "sampled": {"sample_period": 0.0025, "D[1]": 7.0}}
+
+
+@pytest.mark.parametrize("case", sorted(PD2))
+def test_the_pd2_twin_gives_the_python_bits(fmus, case):
+    out = _same(fmus, "PdPlusDampingController", PD2[case])
+    assert not any(out[n].any() for n in ("s[1]", "s[2]", "W_norm", "omega_hat"))  # a law without them
+    assert np.isfinite(out["next_event_time"]).all() == (case == "sampled")
+
+
 @pytest.mark.parametrize("model, parameters, words", [
     ("WaveController", {"side": 2}, "side must be one of 0 master; 1 slave; got 2"),
     ("WaveController", {"treatment": 3}, "treatment must be one of 0 none; 1 delay_gain; 2 tdpa; got 3"),
@@ -105,6 +118,10 @@ def test_the_hand_twin_dragged_gives_the_python_bits(fmus):
     ("HandOperator", {"moves": 1, "move_duration[1]": -0.5}, "parameter move_duration[1] must be 0 or more"),
     ("HandOperator", {"moves": 2, "move_start[1]": 1.0, "move_duration[1]": 1.0, "move_start[2]": 1.5},
      "parameter move_start[2] must be at or after the end of move 1"),
+    ("PdPlusDampingController", {"K[2]": -1.0}, "parameter K[2] must be 0 or more, got -1"),
+    ("PdPlusDampingController", {"D[1]": -1.0, "B[2]": -0.5}, "parameter B[2] must be 0 or more"),  # B before D
+    ("PdPlusDampingController", {"D[2]": float("nan")}, "parameter D[2] must be 0 or more"),
+    ("PdPlusDampingController", {"sample_period": -1e-3}, "parameter sample_period must be 0 or more"),
 ])
 def test_the_twins_refuse_what_the_python_fmus_refuse_in_their_words(fmus, caplog, model, parameters, words):
     for m in (model, build.C_TWINS[model]):
