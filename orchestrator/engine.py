@@ -23,7 +23,8 @@ still gets :data:`BATCHES` batches or more, so the last ones end close together.
 A worker lost in the middle of a task (killed, out of memory) has its tasks run again
 elsewhere by the scheduler; a task that brings down ``distributed.scheduler.allowed-
 failures`` + 1 workers (3 by default) comes back as :data:`DIED`, a batch of several
-variants as each of them run again alone (so that the one at fault is the one said).
+variants as each of them run again alone, one at a time (so that the one at fault is
+the one said).
 """
 from __future__ import annotations
 
@@ -253,7 +254,14 @@ class Engine:
         for k in range(0, len(tasks), size):
             submit(tasks[k:k + size])
         pending, done, failed = set(batches), 0, 0
-        while pending:
+        # the variants of a batch that failed, run again one at a time: a variant waiting on a
+        # worker counts as one it was running when it died, so two sent together could both be blamed
+        alone: list[Task] = []
+        solo = None
+        while pending or alone:
+            if alone and solo not in pending:
+                solo = submit([alone.pop(0)])
+                pending.add(solo)
             if stop and stop():
                 self.client.cancel(list(pending))
                 return
@@ -271,7 +279,7 @@ class Engine:
                 except Exception as exc:  # noqa: BLE001 - KilledWorker, or a task that could not run
                     LOG.debug("%s: %r", [task.name for task in batch], exc)
                     if len(batch) > 1:  # each variant again alone: the one at fault is the one reported
-                        pending |= {submit([task]) for task in batch}
+                        alone += batch
                         continue
                     results = [TaskResult(batch[0].name, error=DIED if type(exc).__name__ == "KilledWorker"
                                           else f"{type(exc).__name__}: {exc}")]

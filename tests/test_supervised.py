@@ -175,19 +175,19 @@ def test_a_study_on_local_dask_workers_reports_a_crashing_variant_and_leaves_no_
 
 @pytest.mark.slow
 def test_a_batch_whose_variant_crashes_its_workers_runs_again_one_variant_at_a_time(tmp_path, probe, fmus):
-    """Batches of two (one batch per worker asked): the batch that crashes is run again
-    variant by variant, so the crashing one alone is reported and its partner's run
-    completes (one attempt each: no retries on other workers)."""
-    argv, env, out = _faulty_study(tmp_path, probe, {"before": 0, "crash": FAULTS["segfault"], "after": 0,
-                                                     "later": 0})
+    """Batches of two (one batch per worker asked): the batch that crashes its worker on
+    every retry is run again variant by variant, one at a time, so the crashing one alone
+    is reported and its partner's run completes, as do the other batch's."""
+    argv, env, out = _faulty_study(tmp_path, probe, {"crash": FAULTS["segfault"], "partner": 0, "third": 0,
+                                                     "fourth": 0})
     argv[argv.index("--jobs") + 1] = "2"
-    env.update(DASK_TELEOP_COSIM__BATCHES_PER_WORKER="1", DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES="0")
+    env["DASK_TELEOP_COSIM__BATCHES_PER_WORKER"] = "1"
     proc = subprocess.run(argv, env=env, cwd=PROJECT, capture_output=True, text=True, timeout=600)
     err = " ".join(proc.stderr.split())
     assert proc.returncode == 1 and "crash: its worker process died" in err, err
-    assert "before:" not in err and "after:" not in err and "later:" not in err, err
-    for name in ("before", "after", "later"):
+    assert not any(f"{name}: " in err for name in ("partner", "third", "fourth")), err
+    for name in ("partner", "third", "fourth"):
         assert json.loads((out / name / "run.json").read_text())["status"] == "complete"
     rows = set(pq.read_table(out / "comparison.parquet").column("variant").to_pylist())
-    assert rows == {"before", "after", "later"}
+    assert rows == {"partner", "third", "fourth"}
     assert not list((tmp_path / "tmp").iterdir())
