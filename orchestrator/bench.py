@@ -191,6 +191,15 @@ def _bare_pool(todo: list, n: int) -> tuple[float, list]:
     return time.perf_counter() - t0, results
 
 
+def _cpu() -> tuple[float, float]:
+    """CPU time (user and system, s) of this process, all its threads, and of its child
+    processes that have ended (a study's workers and a pool's, once closed)."""
+    import resource
+
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time(), children.ru_utime + children.ru_stime
+
+
 def bench_study(study, overrides: dict, workers: list[int], rounds: int = 2) -> tuple[Table, list[str]]:
     """A study's overhead and scaling, in ``rounds`` rounds (medians given): each round
     runs the variants one by one in this process (the sum of the wall times of their
@@ -199,11 +208,14 @@ def bench_study(study, overrides: dict, workers: list[int], rounds: int = 2) -> 
     whole study as ``compare --jobs N`` runs it for each number of ``workers`` (1: one
     watched worker process, more: a local Dask cluster of that many), everything
     included (packing, the worker's or cluster's start, writing the results; fresh
-    results folders: nothing cached), then, for more than one worker, the same tasks on
-    a bare process pool (:func:`_bare_pool`): the scaling the machine itself allows.
+    results folders: nothing cached), then, when more than one worker is asked for, the
+    same tasks on a bare process pool (:func:`_bare_pool`) of each number of ``workers``:
+    the scaling the machine itself allows, against which the study's is set.
     The machine's speed drifts over minutes, so the configurations alternate within
-    each round. Under the table: the throughputs, and where the study's own time goes
-    (packing its tasks, starting the cluster, writing the results back), each timed
+    each round. Each configuration's CPU time is split between this process (the study's
+    client, the Dask scheduler and nannies, the thread writing results back) and the
+    worker processes. Under the table: the throughputs, and where the study's own time
+    goes (packing its tasks, starting the cluster, writing the results back), each timed
     apart once."""
     from . import engine, loops, study_folder, tasks
     from .runner import run_scenario
@@ -214,7 +226,11 @@ def bench_study(study, overrides: dict, workers: list[int], rounds: int = 2) -> 
     single: list[float] = []  # each variant's run_scenario call: its run and writing its results
     alone: list[float] = []  # their runs alone (instantiation to termination)
     walls: dict[int, list[float]] = {n: [] for n in workers}
-    pools: dict[int, list[float]] = {n: [] for n in workers if n > 1}
+    pools: dict[int, list[float]] = {n: [] for n in workers} if max(workers) > 1 else {}
+    cpu: dict[str, list[tuple[float, float]]] = {}  # each configuration's: (this process, its workers), s
+
+    def spent(key: str, before: tuple[float, float]) -> None:
+        cpu.setdefault(key, []).append(tuple(b - a for a, b in zip(before, _cpu())))
     loop, code = loops.choose("auto"), tasks.code_digest()
     t0 = time.perf_counter()
     todo = [pack(study, v, overrides, loop, code, {}) for v in study.variants.values()]
@@ -223,6 +239,7 @@ def bench_study(study, overrides: dict, workers: list[int], rounds: int = 2) -> 
     with tempfile.TemporaryDirectory(prefix="teleop_bench_study_") as tmp:
         for k in range(rounds):
             total = inner = 0.0
+            before = _cpu()
             for name in names:
                 system = with_overrides(variant_system(study, study.variants[name]), **overrides)
                 t0 = time.perf_counter()
@@ -230,19 +247,23 @@ def bench_study(study, overrides: dict, workers: list[int], rounds: int = 2) -> 
                 total += time.perf_counter() - t0
             single.append(total)
             alone.append(inner)
+            spent("single", before)
             for n in workers:
-                t0 = time.perf_counter()
+                before, t0 = _cpu(), time.perf_counter()
                 run_study(study, Path(tmp) / f"study{n}_{k}", n, overrides)
                 walls[n].append(time.perf_counter() - t0)
+                spent(f"study{n}", before)
             for n, times in pools.items():
+                before = _cpu()
                 wall, results = _bare_pool(todo, n)
                 times.append(wall)
+                spent(f"pool{n}", before)
         t0 = time.perf_counter()
         for r in results:
             study_folder.write_back(Path(tmp) / "written", r)
         writing = time.perf_counter() - t0
         starts = {}
-        for n in pools:
+        for n in (n for n in pools if n > 1):
             t0 = time.perf_counter()
             with engine.Engine(n):
                 starts[n] = time.perf_counter() - t0
@@ -253,17 +274,21 @@ def bench_study(study, overrides: dict, workers: list[int], rounds: int = 2) -> 
     table.add_column("how")
     table.add_column("wall time (s)", justify="right")
     table.add_column("against the runs one by one", justify="right")
+    table.add_column("CPU: this process / workers (s)", justify="right")
 
-    def row(how: str, w: float, ws: list[float]) -> None:
-        table.add_row(how, f"{w:.2f} ({', '.join(f'{x:.1f}' for x in ws)})", f"{w / base:.3f}")
+    def row(how: str, w: float, ws: list[float], key: str = "") -> None:
+        split = (f"{statistics.median(c[0] for c in cpu[key]):.2f} / {statistics.median(c[1] for c in cpu[key]):.2f}"
+                 if key else "")
+        table.add_row(how, f"{w:.2f} ({', '.join(f'{x:.1f}' for x in ws)})", f"{w / base:.3f}", split)
 
-    row("each variant's run, one after the other in this process, its results written", base, single)
+    row("each variant's run, one after the other in this process, its results written", base, single, "single")
     row("  of which the runs alone (instantiation to termination)", statistics.median(alone), alone)
     for n, w in med.items():
         row(f"the study with --jobs {n} ({'one watched worker process' if n == 1 else f'{n} local Dask workers'})",
-            w, walls[n])
+            w, walls[n], f"study{n}")
     for n, w in bare.items():
-        row(f"its tasks on a bare pool of {n} processes (no Dask, nothing written)", w, pools[n])
+        row(f"its tasks on a bare pool of {n} process{'es' if n > 1 else ''} (no Dask, nothing written)", w, pools[n],
+            f"pool{n}")
 
     def ratios(over: list[float], under: list[float]) -> str:
         """The median of the rounds' ratios (each from configurations run side by
@@ -275,8 +300,9 @@ def bench_study(study, overrides: dict, workers: list[int], rounds: int = 2) -> 
              "runs one by one"]
     notes += [f"{n} workers: {ratios(walls[workers[0]], walls[n])} times the throughput of {workers[0]}"
               for n in workers[1:]]
-    notes += [f"bare pool of {n}: {ratios(single, pools[n])} times the throughput of the runs one by one (this "
-              f"machine's scaling); the study with {n} workers gets {ratios(pools[n], walls[n])} of the pool's throughput"
+    notes += [f"bare pool of {n}: {ratios(pools[workers[0]], pools[n])} times the throughput of a bare pool of "
+              f"{workers[0]} (this machine's own scaling)" for n in bare if n != workers[0]]
+    notes += [f"the study with --jobs {n} gets {ratios(pools[n], walls[n])} of the throughput of a bare pool of {n}"
               for n in bare]
     where = [f"packing the {len(todo)} tasks {packing:.2f} s"]
     where += [f"starting {n} Dask workers {t:.2f} s" for n, t in starts.items()]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -210,6 +211,14 @@ def test_bench_measures_a_studys_overhead_and_scaling(tmp_path, fmus):
     assert "the study with --jobs 1 (one watched worker process)" in proc.stdout
     assert "2 workers:" in proc.stdout and "times the throughput of 1" in proc.stdout
     assert "the study with --jobs 1: " in proc.stdout and "times the wall time of the runs one by one" in proc.stdout
+    # the machine's own scaling: a bare pool of 2 set against a bare pool of 1
+    assert "bare pool of 2:" in proc.stdout and "(this machine's own scaling)" in proc.stdout
+    assert "the study with --jobs 2 gets" in proc.stdout and "of the throughput of a bare pool of 2" in proc.stdout
+    # each configuration's CPU split: with one watched worker, the runs' CPU is the worker's, not this process's
+    assert "CPU: this process / workers (s)" in proc.stdout
+    row = next(line for line in proc.stdout.splitlines() if "the study with --jobs 1 (one watched" in line)
+    own, workers = (float(x) for x in re.search(r"([\d.]+) / ([\d.]+) │\s*$", row).groups())
+    assert workers > 5 * own
 
 
 def test_sigterm_during_a_study_on_dask_stops_it_keeping_what_finished(tmp_path, fmus):
