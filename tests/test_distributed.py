@@ -37,9 +37,10 @@ def _study(tmp_path: Path, losses=(0.0, 0.2), n_seeds=2, stop=0.3) -> Path:
     return file
 
 
-def _compare(study: Path, out: Path, *options: str) -> subprocess.CompletedProcess:
+def _compare(study: Path, out: Path, *options: str, env: dict | None = None) -> subprocess.CompletedProcess:
+    """``compare`` of ``study`` into ``out``, with ``env`` added to this environment."""
     return subprocess.run([sys.executable, "-m", "orchestrator", "compare", str(study), "--out", str(out), *options],
-                          cwd=PROJECT, capture_output=True, text=True, timeout=600)
+                          cwd=PROJECT, capture_output=True, text=True, timeout=600, env={**os.environ, **(env or {})})
 
 
 @contextlib.contextmanager
@@ -113,9 +114,8 @@ def test_a_study_in_batches_gives_the_results_of_one_variant_a_task(tmp_path, fm
     study = _study(tmp_path, losses=(0.0, 0.1, 0.2), n_seeds=2, stop=0.2)  # 6 variants
     alone = _compare(study, tmp_path / "alone", "--jobs", "2")
     assert alone.returncode == 0, alone.stderr
-    batched = subprocess.run([sys.executable, "-m", "orchestrator", "compare", str(study), "--out",
-                              str(tmp_path / "batched"), "--jobs", "2"], cwd=PROJECT, capture_output=True, text=True,
-                             timeout=600, env={**os.environ, "DASK_TELEOP_COSIM__BATCHES_PER_WORKER": "1"})  # 3 a batch
+    batched = _compare(study, tmp_path / "batched", "--jobs", "2",
+                       env={"DASK_TELEOP_COSIM__BATCHES_PER_WORKER": "1"})  # 3 a batch
     assert batched.returncode == 0, batched.stderr
     a, b = _results(tmp_path / "alone"), _results(tmp_path / "batched")
     assert a == b and len([name for name in a if name.endswith("/metrics.json")]) == 6
